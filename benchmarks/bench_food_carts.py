@@ -24,7 +24,7 @@ import time
 import numpy as np
 import torch
 
-from ppl_ige.models import food_carts as fc
+from ppl_ige.models.btom import food_carts as fc
 from ppl_ige.planning.reachable_beliefs import reachable_belief_planner, reachable_beliefs, value_iteration
 
 

@@ -20,8 +20,8 @@ import torch
 
 import ppl_ige as ige
 from ppl_ige.inference import enumerate as enumerate_posterior
-from ppl_ige.models import food_trucks as ft
-from ppl_ige.models.btom_data import load_exp1
+from ppl_ige.models.btom import food_trucks as ft
+from ppl_ige.models.btom.data import load_exp1
 
 
 def main():

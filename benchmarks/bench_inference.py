@@ -39,7 +39,7 @@ from ppl_ige.models.reaching import (
     synthetic_reach,
     target_row_col,
 )
-from ppl_ige.models.reaching_continuous import (
+from ppl_ige.models.reaching.continuous import (
     PlanBank,
     reaching_continuous_model,
     reaching_noise_model,

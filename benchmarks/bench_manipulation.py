@@ -90,7 +90,7 @@ def main(argv=None):
     results, split = {}, []
     print(
         f"{args.samples} rollouts x {args.iterations + 1} batches = "
-        f"{args.samples * (args.iterations + 1)} rollouts per skill; seeds {args.seeds}; T = {body.frames}"
+        f"{args.samples * (args.iterations + 1)} rollouts per skill; seeds {args.seeds}; T = {body.horizon}"
     )
     print(
         f"{'skill':<16}{'initial':>10}{'learned':>10}{'ratio':>8}{'iLQG cold':>11}{'iLQG warm':>11}"

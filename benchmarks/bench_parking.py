@@ -37,7 +37,7 @@ def main():
 
     import ppl_ige as ige
     from ppl_ige.distributions import TrajectoryLikelihood
-    from ppl_ige.models import coordinated_reaching as cr
+    from ppl_ige.models import coordination as cr
     from ppl_ige.models import parking
 
     scene = parking.ParkingScene.default()

@@ -1,12 +1,14 @@
-"""The ``ppl-ige`` command: applications of the models.
+"""The ``ppl-ige`` command: a registry to which each model family adds its command.
 
-Each subcommand lives in its own module ``ppl_ige.models.cli_<name>`` exposing
-``register(subparsers)``, which adds its parser and sets ``func`` (a callable taking the
-parsed ``args`` and returning an exit status). Modules must import their heavy
-dependencies inside ``func``, so ``ppl-ige --help`` stays fast.
+Each family's package has a module ``command`` exposing ``register(subparsers)``, which
+makes its parser with :func:`add_command` (so ``--seed``, ``--json`` and ``--plot`` read
+and behave the same in every command) and sets ``func`` (a callable taking the parsed
+``args`` and returning an exit status). A command module imports its heavy dependencies
+inside ``func``, so ``ppl-ige --help`` stays fast.
 
 Contract: bad input raises :class:`CliError` (or ``argparse`` rejects it); the command then
-exits with status 2 and a one-line message on stderr, never a traceback.
+exits with status 2 and a one-line message on stderr, never a traceback. ``--json`` prints
+one JSON object on stdout (:func:`print_json`), all or nothing.
 """
 
 from __future__ import annotations
@@ -16,7 +18,8 @@ import importlib
 import json
 import sys
 
-COMMANDS = ("reach", "park", "food_trucks", "grid_game", "coordinate_reach", "manipulate")
+FAMILIES = ("reaching", "parking", "btom", "grid_games", "coordination", "manipulation")
+"""The model families whose ``ppl_ige.models.<family>.command`` modules register a command."""
 
 
 class CliError(Exception):
@@ -26,17 +29,6 @@ class CliError(Exception):
 class _Parser(argparse.ArgumentParser):
     def error(self, message):
         raise CliError(f"{self.prog}: {message}")
-
-
-def print_json(obj) -> None:
-    """Print ``obj`` as one JSON object on stdout (all or nothing: a result that is not finite
-    is bad input, reported as :class:`CliError`)."""
-    try:
-        text = json.dumps(obj, allow_nan=False)
-    except ValueError:
-        message = "the result is not finite (NaN or infinity): check the input's values and units"
-        raise CliError(message) from None
-    sys.stdout.write(text + "\n")
 
 
 def seed(text: str) -> int:
@@ -50,17 +42,59 @@ def seed(text: str) -> int:
     return value
 
 
+def add_command(subparsers, name: str, *, help: str, doc: str | None = None, description: str | None = None,
+                epilog: str | None = None, seed_help: str | None = None, plot_help: str | None = None,
+                json_help: str = "print one JSON object instead of a summary") -> argparse.ArgumentParser:
+    """A family's subcommand with the options every command shares.
+
+    :param doc: a module docstring: its first line and everything after the blank line
+        become the description (``description`` overrides it).
+    :param seed_help: add ``--seed`` (an integer >= 0, default 0) with this help.
+    :param plot_help: add ``--plot FILE`` with this help.
+    :returns: the parser, for the family's own options.
+    """
+    if description is None and doc is not None:
+        lines = doc.splitlines()
+        description = lines[0] + ("\n\n" + "\n".join(lines[2:]) if len(lines) > 2 else "")
+    p = subparsers.add_parser(name, help=help, description=description, epilog=epilog,
+                              formatter_class=argparse.RawDescriptionHelpFormatter)
+    if seed_help is not None:
+        p.add_argument("--seed", type=seed, default=0, help=f"{seed_help} (default 0)")
+    if plot_help is not None:
+        p.add_argument("--plot", metavar="FILE", help=plot_help)
+    p.add_argument("--json", action="store_true", help=json_help)
+    return p
+
+
+def save_figure(draw, path: str, *args, **kwargs) -> None:
+    """Draw a figure into ``path`` with ``draw(*args, path=path, **kwargs)`` on matplotlib's
+    file backend; a path that cannot be written is a :class:`CliError`."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    try:
+        draw(*args, path=path, **kwargs)
+    except OSError as e:
+        raise CliError(f"--plot: cannot write {path}: {e}") from None
+
+
+def print_json(obj) -> None:
+    """Print ``obj`` as one JSON object on stdout (all or nothing: a result that is not finite
+    is bad input, reported as :class:`CliError`)."""
+    try:
+        text = json.dumps(obj, allow_nan=False)
+    except ValueError:
+        message = "the result is not finite (NaN or infinity): check the input's values and units"
+        raise CliError(message) from None
+    sys.stdout.write(text + "\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
+    """The ``ppl-ige`` parser, with every family's command registered."""
     parser = _Parser(prog="ppl-ige", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", parser_class=_Parser, metavar="COMMAND")
-    for name in COMMANDS:
-        try:
-            module = importlib.import_module(f"ppl_ige.models.cli_{name}")
-        except ModuleNotFoundError as e:
-            if e.name == f"ppl_ige.models.cli_{name}":
-                continue
-            raise
-        module.register(sub)
+    for family in FAMILIES:
+        importlib.import_module(f"ppl_ige.models.{family}.command").register(sub)
     return parser
 
 

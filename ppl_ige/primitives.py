@@ -15,12 +15,14 @@ primitive          default implementation                           returns
 =================  ===============================================  ===========================
 ``plan``           ``(planner or body.default_planner)(body, task)`` a plan (e.g. ``ilqg.Plan``)
 ``simulate``       ``body.simulate(plan, **options)``                 states, shape (..., T+1, nx)
-``act``            ``agent.policy(belief, cell)``                     a distribution over actions
-``perceive``       ``agent.percept_distribution(cell, world)``        a distribution over percepts
-``update_belief``  ``agent.belief_transition(belief, cell, world)``   a distribution over beliefs
+``act``            ``agent.policy(belief, state, world)``             a distribution over actions
+``perceive``       ``agent.percept_distribution(state, world)``       a distribution over percepts
+``update_belief``  ``agent.belief_transition(belief, state, world)``  a distribution over beliefs
 =================  ===============================================  ===========================
 
-Batching rule (DESIGN.md): under parallel enumeration a latent carries extra dimensions on
+The objects' side of each row is a ``typing.Protocol`` in :mod:`ppl_ige.protocols`.
+
+Batching rule (docs/architecture.md): under parallel enumeration a latent carries extra dimensions on
 the left; every primitive broadcasts over leading batch dimensions of its tensor arguments
 and returns results with that batch shape. An implementation backed by MuJoCo loops or
 threads over the batch itself.
@@ -51,19 +53,20 @@ def _simulate(body, plan, **options):
     return body.simulate(plan, **options)
 
 
-def _act(agent, belief, cell, **options):
-    """The agent's action distribution at ``cell`` holding ``belief``."""
-    return agent.policy(belief, cell, **options)
+def _act(agent, belief, state, world, **options):
+    """The distribution of the agent's observable action in ``state`` holding ``belief``, in
+    ``world`` (which decides what an action looks like: a move into a wall looks like staying)."""
+    return agent.policy(belief, state, world, **options)
 
 
-def _perceive(agent, cell, world, **options):
-    """The distribution of what the agent perceives at ``cell`` in ``world``."""
-    return agent.percept_distribution(cell, world, **options)
+def _perceive(agent, state, world, **options):
+    """The distribution of what the agent perceives in ``state`` in ``world``."""
+    return agent.percept_distribution(state, world, **options)
 
 
-def _update_belief(agent, belief, cell, world, **options):
+def _update_belief(agent, belief, state, world, **options):
     """The distribution of the agent's next belief, its unseen percept summed out."""
-    return agent.belief_transition(belief, cell, world, **options)
+    return agent.belief_transition(belief, state, world, **options)
 
 
 plan = effectful(_plan, type="plan")

@@ -292,7 +292,7 @@ def build_arm(
         ("hand", "wrist", "elbow"),
         start=start,
         frame_skip=desc.frame_skip,
-        frames=desc.frames,
+        horizon=desc.frames - 1,
         name=name,
         description=description,
     )

@@ -159,18 +159,18 @@ def build_car(car: CarDescription = CarDescription(), ground_size: float = 40.0)
     return spec
 
 
-def car_body(car: CarDescription = CarDescription(), start=None, frames: int = 80, planner=None,
+def car_body(car: CarDescription = CarDescription(), start=None, horizon: int = 79, planner=None,
              name: str = "car"):
     """The car as a :class:`~ppl_ige.physics.world.Body` tracking :data:`CAR_SITES`.
 
     :param start: initial state ``[x, y, yaw, steer, ẋ, ẏ, yaw_rate, steer_rate]`` (default: at
         rest at the origin, facing +x).
-    :param frames: default planning horizon (frames of ``car.timestep`` seconds).
+    :param horizon: default planning horizon, in control steps of ``car.timestep`` seconds.
     :param planner: the body's default planner (default: ``ppl_ige.planning.ilqg.ILQG()``).
     """
     from .world import Body
 
     model = build_car(car).compile()
     start = None if start is None else np.asarray(start, dtype=float)
-    return Body(model, CAR_SITES, start=start, frames=frames, name=name, description={"car": car.to_dict()},
+    return Body(model, CAR_SITES, start=start, horizon=horizon, name=name, description={"car": car.to_dict()},
                 planner=planner)

@@ -117,8 +117,9 @@ class Body:
         Start state ``[qpos, qvel, act]``; default ``[qpos0, 0, 0]``.
     frame_skip : int
         ``mj_step`` calls per frame (control step).
-    frames : int
-        Default planning horizon T (frames).
+    horizon : int
+        Default planning horizon T, in control steps (a plan then has T + 1 frames,
+        states x_0 .. x_T).
     name : str
         A label, part of the cache key.
     description : dict, optional
@@ -136,7 +137,7 @@ class Body:
         *,
         start=None,
         frame_skip: int = 1,
-        frames: int = 100,
+        horizon: int = 100,
         name: str = "body",
         description: dict | None = None,
         planner=None,
@@ -153,7 +154,9 @@ class Body:
         self.nx = 2 * model.nv + model.na
         self.frame_skip = int(frame_skip)
         self.dt = float(model.opt.timestep) * self.frame_skip
-        self.frames = int(frames)
+        if int(horizon) != horizon or horizon < 1:
+            raise ValueError(f"horizon must be an integer >= 1, got {horizon}")
+        self.horizon = int(horizon)
         self.name = name
         self.description = description
         self.threads = int(threads or os.cpu_count() or 1)
@@ -188,14 +191,14 @@ class Body:
             self.name,
             self._model_digest,
             self.frame_skip,
-            self.frames,
+            self.horizon,
             tuple(self.start.tolist()),
             self.tracked_sites,
         )
 
     def __repr__(self):
         return (
-            f"Body({self.name!r}, nx={self.nx}, nu={self.nu}, dt={self.dt}, frames={self.frames}, "
+            f"Body({self.name!r}, nx={self.nx}, nu={self.nu}, dt={self.dt}, horizon={self.horizon}, "
             f"sites={self.tracked_sites})"
         )
 

@@ -240,7 +240,7 @@ class ILQG:
         N = int(np.prod(batch, dtype=int))
         if N == 0:
             raise ValueError(f"the task has no goals (batch shape {batch})")
-        T = int(body.frames if horizon is None else horizon)
+        T = int(body.horizon if horizon is None else horizon)
         if T < 1:
             raise ValueError(f"horizon must be >= 1, got {T}")
         x0 = body.start if start is None else np.asarray(start, dtype=float)

@@ -1,0 +1,174 @@
+"""``ppl-ige food-trucks``: beliefs and desires from a path (Baker et al. 2017, Experiments 1 and 2).
+
+Examples::
+
+    ppl-ige food-trucks --scenario 1                        # Experiment 1, scenario 1, beta 2.5
+    ppl-ige food-trucks --model true-belief --json          # all 78 scenarios, TrueBelief lesion
+    ppl-ige food-trucks --layout 1 --world M --path "2,2 1,2 1,3 1,4 2,4 3,4"   # a path of your own
+    ppl-ige food-trucks --experiment 2 --scenario 4 --json  # food carts
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+
+from ..cli import CliError, add_command, print_json
+
+WORLD_NAMES = {"L": 0, "M": 1, "none": 2}
+DEFAULT_BETA = {1: 2.5, 2: 1.5}
+
+
+def register(subparsers) -> None:
+    p = add_command(subparsers, "food-trucks",
+                    help="infer an agent's desires and beliefs from its path (BToM food trucks)",
+                    description="Beliefs and desires from a path (Baker et al. 2017, Experiments 1 and 2).",
+                    epilog=__doc__.split("Examples::")[1],
+                    plot_help="save the grid, path and inferred desire/belief (one scenario)",
+                    json_help="print one JSON object")
+    p.add_argument("--experiment", type=int, choices=(1, 2), default=1,
+                   help="1: food trucks (78 scenarios); 2: food carts (19 scenarios)")
+    p.add_argument("--scenario", type=int, help="scenario id (default: all)")
+    p.add_argument("--beta", type=float, help="action noise (softmax) beta > 0 (default 2.5; 1.5 for exp 2)")
+    p.add_argument("--model", choices=("btom", "true-belief", "no-cost"), default="btom",
+                   help="the full model or a lesion")
+    p.add_argument("--world", choices=tuple(WORLD_NAMES),
+                   help="what the hidden spot holds (overrides the scenario's)")
+    p.add_argument("--layout", type=int, choices=(1, 2, 3),
+                   help="wall layout of a path of your own (with --path)")
+    p.add_argument("--path", help='cells "x,y x,y ... [eat]" (1-based, Experiment 1 coordinates)')
+    p.add_argument("--data", metavar="DIR",
+                   help="BToM data directory (default: $PPL_IGE_DATA or ../shared/data/btom)")
+    p.set_defaults(func=run)
+
+
+def _check(args) -> float:
+    beta = DEFAULT_BETA[args.experiment] if args.beta is None else args.beta
+    if not (math.isfinite(beta) and beta > 0):
+        raise CliError(f"--beta must be a number > 0, got {beta}")
+    if args.path is not None:
+        if args.experiment != 1:
+            raise CliError("--path scores Experiment 1 paths only")
+        if args.scenario is not None:
+            raise CliError("give either --scenario or --path, not both")
+        if args.layout is None or args.world is None:
+            raise CliError("--path needs --layout 1|2|3 and --world L|M|none")
+    elif args.layout is not None:
+        raise CliError("--layout goes with --path")
+    if args.experiment == 2 and args.world is not None:
+        raise CliError("--world applies to Experiment 1 (Experiment 2 infers the world)")
+    if args.plot is not None and args.scenario is None and args.path is None:
+        raise CliError("--plot needs one scenario (--scenario ID or --path)")
+    return beta
+
+
+def run(args) -> int:
+    beta = _check(args)
+    if args.experiment == 2:
+        return _run_exp2(args, beta)
+    return _run_exp1(args, beta)
+
+
+def _run_exp2(args, beta: float) -> int:
+    from ppl_ige.models.btom.data import DataNotFound
+    from ppl_ige.models.btom.food_carts import exp2_posteriors
+
+    ids = None if args.scenario is None else [args.scenario]
+    try:
+        out = exp2_posteriors(beta, model=args.model, scenario_ids=ids, data_dir=args.data)
+    except DataNotFound as e:
+        raise CliError(str(e)) from None
+    except (KeyError, ValueError) as e:
+        raise CliError(str(e).strip("'\"")) from None
+    if args.plot is not None:
+        raise CliError("--plot draws Experiment 1 only")
+    scenarios = [{"id": int(s["id"]), "arrangements": [float(v) for v in s["arrangements"]]}
+                 for s in out["scenarios"]]
+    result = {"experiment": 2, "beta": beta, "model": args.model, "scenarios": scenarios,
+              "timing_s": out["timing_s"]}
+    if args.json:
+        print_json(result)
+    else:
+        print(f"Experiment 2 (food carts), model {args.model}, beta {beta}: P(arrangement w1..w6)")
+        for s in scenarios:
+            print(f"  scenario {s['id']:2d}: " + " ".join(f"{v:.3f}" for v in s["arrangements"]))
+        print(f"timing: plan {out['timing_s']['plan']:.2f} s, infer {out['timing_s']['infer']:.2f} s")
+    return 0
+
+
+def _run_exp1(args, beta: float) -> int:
+    import time
+
+    import ppl_ige as ige
+    from ppl_ige.models.btom import food_trucks as ft
+    from ppl_ige.models.btom.data import DataNotFound, load_exp1
+
+    try:
+        data = load_exp1(args.data)
+    except DataNotFound as e:
+        raise CliError(str(e)) from None
+    scene = ft.FoodTruckScene.from_data(data)
+    world = None if args.world is None else WORLD_NAMES[args.world]
+    try:
+        if args.path is not None:
+            scenarios = [ft.scenario_from_path(scene.body, args.layout - 1, world, ft.parse_path(args.path))]
+        elif args.scenario is not None:
+            scenarios = [ft.stimulus_scenario(scene.body, data.scenario(args.scenario), world)]
+        else:
+            scenarios = [ft.stimulus_scenario(scene.body, s, world) for s in data.scenarios]
+    except KeyError as e:
+        raise CliError(str(e).strip("'\"")) from None
+    except ValueError as e:
+        raise CliError(str(e)) from None
+    if any(len(s.actions) == 0 for s in scenarios):
+        raise CliError("a path needs at least one move")
+    show_progress = not args.json and sys.stderr.isatty() and len(scenarios) > 1
+    import torch
+    from tqdm import tqdm
+
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)        # many small tensor ops: threads cost more than they give
+    try:
+        with ige.handlers.cache(store=ft.SHARED_PLANS), ft.lesion(args.model):
+            t0 = time.perf_counter()
+            plan = ige.plan(scene.body, scene.task, planner=ft.plan_food_trucks)
+            t1 = time.perf_counter()
+            results = [ft.forward_filter(scene, s, beta, plan=plan)
+                       for s in tqdm(scenarios, desc="scenarios", disable=not show_progress, file=sys.stderr)]
+            t2 = time.perf_counter()
+    finally:
+        torch.set_num_threads(threads)
+    rows = []
+    for s, r in zip(scenarios, results):
+        rows.append({"id": s.id, "desire": r.desire[-1].tolist(), "belief": r.belief[-1].tolist(),
+                     "online": {"desire": r.desire.tolist(), "belief": r.belief.tolist()}})
+    out = {"experiment": 1, "beta": beta, "model": args.model, "scenarios": rows,
+           "timing_s": {"plan": t1 - t0, "infer": t2 - t1}}
+    if args.plot is not None:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        from ppl_ige.models.btom.food_trucks_plots import plot_scenario
+
+        plot_scenario(scene, scenarios[0], results[0], title=_title(scenarios[0], args), path=args.plot)
+    if args.json:
+        print_json(out)
+        return 0
+    print(f"Experiment 1 (food trucks), model {args.model}, beta {beta}")
+    print("  id   desire K     L     M    belief L     M  none")
+    for row in rows:
+        d, b = row["desire"], row["belief"]
+        print(f"  {row['id']:2d}        {d[0]:.2f}  {d[1]:.2f}  {d[2]:.2f}"
+              f"         {b[0]:.2f}  {b[1]:.2f}  {b[2]:.2f}")
+    print(f"timing: plan {out['timing_s']['plan']:.2f} s, infer {out['timing_s']['infer']:.2f} s")
+    if args.plot is not None:
+        print(f"plot saved to {args.plot}")
+    return 0
+
+
+def _title(scenario, args) -> str:
+    from ppl_ige.models.btom.food_trucks import WORLDS
+
+    what = f"scenario {scenario.id}" if args.path is None else "your path"
+    return (f"{what}: layout {scenario.layout + 1}, hidden spot holds {WORLDS[scenario.world]}, "
+            f"model {args.model}")

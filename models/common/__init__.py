@@ -1,0 +1,1 @@
+"""Model-side code the families share: scene files, and the goal-inference command helpers."""

@@ -1,0 +1,62 @@
+"""Scenes as JSON files: reading with one-line errors, writing in a stable format.
+
+A scene (a reaching table, a parking lot) is data, so a measured scene defines a model; the
+scene classes convert to and from plain dicts and use these two functions for the file.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from importlib import resources
+from pathlib import Path
+from typing import ClassVar
+
+
+def read_scene_json(path) -> dict:
+    """The JSON object in ``path`` (a path or a package resource); ``ValueError`` with a one-line
+    reason if it cannot be read."""
+    path = path if hasattr(path, "read_text") else Path(path)
+    try:
+        d = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise ValueError(f"scene file {path} does not exist") from None
+    except IsADirectoryError:
+        raise ValueError(f"scene file {path} is a directory") from None
+    except UnicodeDecodeError:
+        raise ValueError(f"scene file {path} is not text") from None
+    except json.JSONDecodeError as e:
+        raise ValueError(f"scene file {path} is not valid JSON: {e.msg} (line {e.lineno})") from None
+    if not isinstance(d, dict):
+        raise ValueError(f"scene file {path} must hold a JSON object, not a {type(d).__name__}")
+    return d
+
+
+def write_scene_json(path, d: dict) -> None:
+    """Write ``d`` to ``path`` as indented JSON."""
+    Path(path).write_text(json.dumps(d, indent=2) + "\n")
+
+
+class JsonScene:
+    """A scene dataclass's files: ``default()`` (the built-in scene), ``load(path)``, ``save(path)``.
+
+    The class provides ``from_dict``/``to_dict`` and names its built-in file, shipped in
+    the ``scenes/`` folder of its family's package, in the class variable ``builtin``.
+    """
+
+    builtin: ClassVar[str]
+
+    @classmethod
+    def default(cls):
+        """The built-in scene (``scenes/<builtin>`` beside the class's module)."""
+        path = resources.files(sys.modules[cls.__module__].__package__).joinpath("scenes", cls.builtin)
+        return cls.from_dict(read_scene_json(path))
+
+    @classmethod
+    def load(cls, path):
+        """Read a scene from a JSON file (the format of ``to_dict``)."""
+        return cls.from_dict(read_scene_json(path))
+
+    def save(self, path) -> None:
+        """Write the scene as JSON."""
+        write_scene_json(path, self.to_dict())

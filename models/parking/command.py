@@ -1,0 +1,104 @@
+"""``ppl-ige park``: infer which parking spot a car is heading for, frame by frame.
+
+Simulates a noisy drive into a spot of the parking lot (report Fig. 1c), plans every spot
+with the same iLQG as reaching, and prints the posterior over spots after every frame (by
+enumeration of the parking model: the reaching program with a car for a body). Spots are
+numbered from 0 in the scene's order (the built-in lot: 0-2 the left row, near to far;
+3-5 the right row).
+"""
+
+from __future__ import annotations
+
+from ..cli import CliError, add_command
+
+
+def register(subparsers) -> None:
+    p = add_command(subparsers, "park",
+                    help="infer the parking spot a car is heading for (the report's Fig. 1c)",
+                    doc=__doc__, seed_help="random seed of the simulated drive",
+                    plot_help="write a figure of the lot, the path and P(spot) over frames (PNG)")
+    p.add_argument("--scene", metavar="FILE.json", help="parking-lot scene file (default: the built-in lot)")
+    p.add_argument("--spot", type=int, metavar="N",
+                   help="spot of the simulated drive, from 0 (default: drawn with --seed)")
+    p.set_defaults(func=run)
+
+
+def _summary(scene, probs, spot, timing):
+    from .model import entropy, settling_frame
+
+    n = len(probs)
+    x, y, th = scene.spots[spot]
+    settle = settling_frame(probs, spot)
+    lines = [f"true spot: {spot} at ({x:.1f}, {y:.1f}) m, heading {th:.2f} rad; "
+             f"{scene.n_spots} spots, {n} frames of {scene.body.dt:.2f} s"]
+    lines.append(f"settles on the true spot from frame {settle} of {n}" if settle < n
+                 else f"the MAP spot at the last frame is not the true one (P(true) = {probs[-1, spot]:.3f})")
+    H = entropy(probs)
+    marks = sorted({f for f in (0, n // 8, n // 4, 3 * n // 8, n // 2, 3 * n // 4, n - 1) if 0 <= f < n})
+    lines.append("leading spots (index: probability), entropy in nats:")
+    for f in marks:
+        top = probs[f].argsort()[::-1][:3]
+        leading = "  ".join(f"{k}: {probs[f, k]:.3f}" for k in top)
+        lines.append(f"  frame {f:3d}: {leading}   H = {H[f]:.2f}")
+    lines.append(f"time: plan {scene.n_spots} spots {timing['plan']:.3f} s, infer {timing['infer']:.3f} s")
+    return "\n".join(lines)
+
+
+def run(args) -> int:
+    import time
+
+    import numpy as np
+
+    import ppl_ige as ige
+
+    from ..cli import print_json
+    from . import model as parking
+
+    try:
+        scene = parking.ParkingScene.load(args.scene) if args.scene else parking.ParkingScene.default()
+    except ValueError as e:
+        raise CliError(f"--scene: {e}") from None
+    if args.spot is not None and not 0 <= args.spot < scene.n_spots:
+        raise CliError(f"--spot {args.spot}: out of range, the lot's spots are 0..{scene.n_spots - 1}")
+    spot = int(np.random.default_rng(args.seed).integers(scene.n_spots)) if args.spot is None else args.spot
+
+    _ = scene.body, scene.sensor          # build the MuJoCo model and the kinematics before timing the plans
+    with ige.handlers.cache():
+        t0 = time.perf_counter()
+        plans = parking.plan_all_spots(scene)
+        t_plan = time.perf_counter() - t0
+        observed, states = parking.synthetic_drive(scene, spot, args.seed, plans=plans, return_states=True)
+        t0 = time.perf_counter()
+        probs = parking.infer_enumerate(scene, observed).numpy().astype(np.float64)
+        t_infer = time.perf_counter() - t0
+    probs = probs / probs.sum(-1, keepdims=True)
+    timing = {"plan": t_plan, "infer": t_infer}
+
+    if args.plot:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        from .plots import plot_summary
+
+        try:
+            plot_summary(scene, probs, spot, states=states, observed=observed, plans=plans, path=args.plot)
+        except OSError as e:
+            raise CliError(f"--plot: cannot write {args.plot}: {e}") from None
+
+    if args.json:
+        print_json({
+            "spots": scene.spots.tolist(),
+            "car_start": [float(v) for v in scene.car_start_position()],
+            "car_start_heading": float(scene.car_start[2]),
+            "car_start_speed": float(scene.car_start[3]),
+            "dt": float(scene.body.dt),
+            "frames": int(scene.frames),
+            "true_target": spot,
+            "posterior": [[float(p) for p in row] for row in probs],
+            "timing_s": timing,
+        })
+    else:
+        print(_summary(scene, probs, spot, timing))
+        if args.plot:
+            print(f"figure: {args.plot}")
+    return 0

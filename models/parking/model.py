@@ -1,0 +1,349 @@
+"""Goal inference from driving: which parking spot is the car heading for? (report Fig. 1c)
+
+The same program as reaching (:mod:`ppl_ige.models.reaching`) with another body: a car
+(:mod:`ppl_ige.physics.car`, a MuJoCo kinematic-bicycle-like car with speed and steering
+actuators) in a parking lot, its own task cost (:class:`ParkTask`), and the same iLQG,
+trajectory likelihood and enumeration, unchanged::
+
+    spot = pyro.sample("spot", dist.Categorical(logits=scene.spot_prior_tensor.log()))
+    plan = ige.plan(scene.body, scene.park_task(spot), warm_start=scene.cruise_controls)   # iLQG
+    track = TrajectoryLikelihood(plan, scene.sensor, scene.motion_noise)   # EKF over the plan
+    for t, frame in enumerate(track.steps(observed)):
+        with poutine.mask(mask=frame.seen):
+            pyro.sample(f"car_{t}", frame.predictive, obs=frame.y)
+
+The lot (a :class:`ParkingScene`, data with JSON load/save): an aisle along +x (its centre
+line ``y = aisle_y``), free spots in a row on each side (nose-in: a spot's heading points
+from the aisle into the spot), the car entering the aisle at its start. Drivers keep to the
+aisle until they turn into their spot (the rows are lined with parked cars), so a path fits
+every spot further down the aisle until the car slows and turns in; the posterior over
+spots starts spread over them and resolves where the path stops fitting the others.
+
+Spots are numbered from 0 in the scene's order (the default lot: 0-2 the left row, near to
+far; 3-5 the right row, near to far). Frame t observes the plan's state x_t,
+t = 0 .. frames-1.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import json
+from dataclasses import dataclass, field
+from typing import ClassVar
+
+import numpy as np
+import pyro
+import pyro.distributions as dist
+import torch
+from pyro import poutine
+
+import ppl_ige as ige
+from ppl_ige.distributions import MotionNoise, Sensor, TrajectoryLikelihood, as_observations
+from ppl_ige.inference import enumerate as enumerate_posterior
+from ppl_ige.models.common.scene_files import JsonScene
+from ppl_ige.physics.car import CAR_SITES, CarDescription, car_body
+from ppl_ige.planning.ilqg import ILQG
+from ppl_ige.planning.tasks import ParkingCosts, ParkTask
+
+__all__ = [
+    "ParkingCosts",
+    "ParkTask",
+    "ParkingScene",
+    "parking_model",
+    "plan_all_spots",
+    "synthetic_drive",
+    "infer_online",
+    "infer_enumerate",
+    "settling_frame",
+    "entropy",
+    "default_scene",
+]
+
+
+@dataclass
+class ParkingScene(JsonScene):
+    """A parking lot: data that defines the model.
+
+    :param spots: ``(K, 3)`` free spots ``[x, y, heading]`` (centre, metres; the heading
+        (rad) a car parked nose-in faces), numbered from 0 in this order.
+    :param car_start: ``[x, y, heading, speed]`` of the car at frame 0 (it enters the aisle
+        rolling at ``speed`` m/s, wheels straight).
+    :param aisle_y: y of the aisle's centre line; ``aisle_half_width``: half its width (m);
+        ``aisle_x``: ``[x_min, x_max]`` of the drawn lot.
+    :param spot_size: ``[width, depth]`` of a spot (m), for drawing.
+    :param car: the car's dimensions and actuators (:class:`~ppl_ige.physics.car.CarDescription`).
+    :param costs: :class:`ParkingCosts`.
+    :param frames: observed frames (frame t sees x_t; plans have ``frames - 1`` steps of
+        ``car.timestep`` seconds).
+    :param observation_noise: std of the sensor's noise on each coordinate of a tracked
+        point (m); default 0.15 (an overhead camera tracking a car).
+    :param control_noise: std of the noise on the ``[speed, steer]`` controls of a synthetic
+        drive (m/s, rad); the filter assumes the same unless ``filter_control_noise`` says
+        otherwise.
+    :param state_noise: std of additive noise on each state coordinate per step (default 0).
+    :param spot_prior: ``(K,)`` prior over spots (None: uniform).
+    :param sites: tracked points (default the car's centre and front bumper).
+    """
+
+    builtin: ClassVar[str] = "parking_default.json"
+
+    spots: np.ndarray
+    car_start: tuple
+    aisle_y: float = 0.0
+    aisle_half_width: float = 3.5
+    aisle_x: tuple = (-12.0, 18.0)
+    spot_size: tuple = (2.7, 5.0)
+    car: CarDescription = CarDescription()
+    costs: ParkingCosts = ParkingCosts()
+    frames: int = 80
+    observation_noise: float = 0.15
+    control_noise: tuple = (0.3, 0.05)
+    state_noise: float = 0.0
+    filter_control_noise: tuple | None = None
+    spot_prior: tuple | None = None
+    sites: tuple = CAR_SITES
+    name: str = "parking"
+    _cache: dict = field(default_factory=dict, init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        self.spots = np.asarray(self.spots, dtype=np.float64)
+        s = self.spots
+        if s.ndim != 2 or s.shape[1] != 3 or len(s) < 2 or not np.isfinite(s).all():
+            raise ValueError(f"scene: spots must be >= 2 finite [x, y, heading] rows, got shape {s.shape}")
+        start = np.asarray(self.car_start, dtype=np.float64)
+        if start.shape != (4,) or not np.isfinite(start).all():
+            raise ValueError("scene: car_start must be 4 finite numbers [x, y, heading, speed]")
+        self.car_start = tuple(float(v) for v in start)
+        self.aisle_x = tuple(float(v) for v in self.aisle_x)
+        self.spot_size = tuple(float(v) for v in self.spot_size)
+        if len(self.aisle_x) != 2 or not self.aisle_x[0] < self.aisle_x[1]:
+            raise ValueError("scene: aisle_x must be [x_min, x_max] with x_min < x_max")
+        if len(self.spot_size) != 2 or min(self.spot_size) <= 0:
+            raise ValueError("scene: spot_size must be [width, depth] > 0")
+        h = self.aisle_half_width
+        if not (np.isfinite(h) and h > 0 and np.isfinite(self.aisle_y)):
+            raise ValueError("scene: aisle_half_width must be > 0 and aisle_y finite")
+        if int(self.frames) != self.frames or self.frames < 2:
+            raise ValueError(f"scene: frames must be an integer >= 2, got {self.frames}")
+        self.frames = int(self.frames)
+        self.control_noise = self._noise_pair(self.control_noise, "control_noise")
+        if self.filter_control_noise is not None:
+            self.filter_control_noise = self._noise_pair(self.filter_control_noise, "filter_control_noise")
+        for k in ("observation_noise", "state_noise"):
+            v = getattr(self, k)
+            if not (isinstance(v, (int, float)) and np.isfinite(v) and v >= 0):
+                raise ValueError(f"scene: {k} must be finite and >= 0, got {v}")
+        if self.observation_noise <= 0:
+            raise ValueError("scene: observation_noise must be > 0")
+        if self.spot_prior is not None:
+            p = np.asarray(self.spot_prior, dtype=np.float64)
+            if p.shape != (self.n_spots,) or (p < 0).any() or not np.isclose(p.sum(), 1.0):
+                raise ValueError(f"scene: spot_prior must be {self.n_spots} numbers >= 0 summing to 1")
+            self.spot_prior = tuple(float(v) for v in p)
+        self.sites = tuple(self.sites)
+        unknown = [s for s in self.sites if s not in CAR_SITES]
+        if unknown or not self.sites:
+            raise ValueError(f"scene: sites must be among {list(CAR_SITES)}, got {list(self.sites)}")
+
+    @staticmethod
+    def _noise_pair(v, what):
+        v = np.asarray(v, dtype=np.float64).reshape(-1)
+        if v.shape != (2,) or not np.isfinite(v).all() or (v < 0).any():
+            raise ValueError(f"scene: {what} must be [speed std, steer std], finite and >= 0")
+        return tuple(float(x) for x in v)
+
+    @property
+    def n_spots(self) -> int:
+        return len(self.spots)
+
+    # --- construction and files ---------------------------------------------------------------
+
+    def to_dict(self) -> dict:
+        d = {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.init}
+        d["spots"] = self.spots.tolist()
+        d["car"] = self.car.to_dict()
+        d["costs"] = self.costs.to_dict()
+        for k in ("car_start", "aisle_x", "spot_size", "control_noise", "sites"):
+            d[k] = list(d[k])
+        for k in ("filter_control_noise", "spot_prior"):
+            d[k] = None if d[k] is None else list(d[k])
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "ParkingScene":
+        if not isinstance(d, dict):
+            raise ValueError("scene: expected a JSON object")
+        known = {f.name for f in dataclasses.fields(cls) if f.init}
+        unknown = sorted(set(d) - known)
+        if unknown:
+            raise ValueError(f"scene: unknown keys {unknown}; known keys are {sorted(known)}")
+        missing = sorted(k for k in ("spots", "car_start") if k not in d)
+        if missing:
+            raise ValueError(f"scene: missing keys {missing}")
+        d = dict(d)
+        try:
+            if "car" in d:
+                d["car"] = CarDescription.from_dict(d["car"])
+            if "costs" in d:
+                d["costs"] = ParkingCosts.from_dict(d["costs"])
+            return cls(**d)
+        except (TypeError, KeyError, AttributeError) as e:
+            raise ValueError(f"scene: malformed entry: {e}") from None
+
+    def cache_key(self):
+        return json.dumps(self.to_dict(), sort_keys=True)
+
+    # --- the model's ingredients --------------------------------------------------------------
+
+    @property
+    def start(self) -> np.ndarray:
+        """The start state ``x_0 = [x, y, heading, 0, v cos θ, v sin θ, 0, 0]``."""
+        x, y, th, v = self.car_start
+        return np.array([x, y, th, 0.0, v * np.cos(th), v * np.sin(th), 0.0, 0.0])
+
+    @property
+    def body(self):
+        """The MuJoCo car, starting at ``car_start`` (built once per scene)."""
+        if "body" not in self._cache:
+            self._cache["body"] = car_body(self.car, start=self.start, horizon=self.horizon,
+                                           planner=ILQG(tol_fun=1e-3))
+        return self._cache["body"]
+
+    @property
+    def horizon(self) -> int:
+        """Plan steps: frames - 1."""
+        return self.frames - 1
+
+    @property
+    def cruise_controls(self) -> np.ndarray:
+        """Initial controls for iLQG, ``(frames - 1, nu)``: roll on at the start speed, wheels straight."""
+        u = np.zeros((self.horizon, self.body.nu))
+        u[:, 0] = self.car_start[3]
+        return u
+
+    def plan(self, spot):
+        """``ige.plan`` of parking in spot(s) ``spot`` (iLQG from the cruise controls)."""
+        return ige.plan(self.body, self.park_task(spot), warm_start=self.cruise_controls)
+
+    def park_task(self, spot) -> ParkTask:
+        """The iLQG task of parking in spot(s) ``spot`` (an index tensor of any shape)."""
+        spot = torch.as_tensor(spot).long()
+        if ((spot < 0) | (spot >= self.n_spots)).any():
+            raise ValueError(f"park_task: spot indices are 0..{self.n_spots - 1}")
+        return ParkTask(self.spots[spot.numpy()], self.aisle_y, self.costs)
+
+    @property
+    def sensor(self) -> Sensor:
+        """The observer's sensor: the tracked points with ``observation_noise``."""
+        if "sensor" not in self._cache:
+            self._cache["sensor"] = Sensor(self.body, self.sites, self.observation_noise)
+        return self._cache["sensor"]
+
+    def control_std(self, filtering: bool = False) -> tuple:
+        """Per-actuator control noise std ``(speed, steer, 0, 0)`` (the tyres' controls are inert)."""
+        pair = self.control_noise
+        if filtering and self.filter_control_noise is not None:
+            pair = self.filter_control_noise
+        return pair + (0.0,) * (self.body.nu - 2)
+
+    @property
+    def motion_noise(self) -> MotionNoise:
+        """The motion noise the observer's EKF assumes."""
+        return MotionNoise(control_std=self.control_std(filtering=True), state_std=self.state_noise)
+
+    @property
+    def spot_prior_tensor(self) -> torch.Tensor:
+        K = self.n_spots
+        p = np.full(K, 1.0 / K) if self.spot_prior is None else np.asarray(self.spot_prior)
+        return torch.as_tensor(p, dtype=torch.float64)
+
+    def car_start_position(self) -> np.ndarray:
+        """The tracked centre's position at frame 0, (3,)."""
+        return np.array([self.car_start[0], self.car_start[1], 0.0])
+
+
+# --- the generative program -----------------------------------------------------------------------
+
+
+def parking_model(scene: ParkingScene, observed):
+    """The report's Eq. 1 with a car: a spot, its plan, the EKF score of each observed frame.
+
+    :param observed: ``(n, 3 * len(scene.sites))`` observed positions of the tracked points
+        (n <= scene.frames; NaN rows: lost).
+    """
+    spot = pyro.sample("spot", dist.Categorical(logits=scene.spot_prior_tensor.log()))
+    plan = ige.plan(scene.body, scene.park_task(spot), warm_start=scene.cruise_controls)
+    track = TrajectoryLikelihood(plan, scene.sensor, scene.motion_noise, frames=scene.frames)
+    for t, frame in enumerate(track.steps(observed)):
+        with poutine.mask(mask=frame.seen):
+            pyro.sample(f"car_{t}", frame.predictive, obs=frame.y)
+
+
+def plan_all_spots(scene: ParkingScene):
+    """The plans to every spot, one batched ``ige.plan`` call (what enumeration asks for)."""
+    return scene.plan(torch.arange(scene.n_spots))
+
+
+def infer_enumerate(scene: ParkingScene, observed) -> torch.Tensor:
+    """P(spot | frames 0..t) for every observed frame t by ``ppl_ige.inference.enumerate``, (n, K)."""
+    post = enumerate_posterior(parking_model, scene, observed, max_plate_nesting=0)
+    return post.step_probs("spot")
+
+
+def infer_online(scene: ParkingScene, observed, plans=None) -> torch.Tensor:
+    """The same posterior as :func:`infer_enumerate` from one EKF pass over all plans, (n, K)."""
+    plans = plan_all_spots(scene) if plans is None else plans
+    track = TrajectoryLikelihood(plans, scene.sensor, scene.motion_noise, frames=scene.frames)
+    ll = track.log_likelihoods(observed)
+    return torch.softmax(torch.log(scene.spot_prior_tensor)[:, None] + ll.cumsum(-1), 0).T
+
+
+def synthetic_drive(scene: ParkingScene, spot: int, seed: int, n: int | None = None, plans=None,
+                    return_states: bool = False):
+    """Noisy drives as the report makes its synthetic data: the plan to ``spot`` rolled out
+    closed-loop with Gaussian noise on the speed and steering controls, then seen with
+    Gaussian noise on the tracked points.
+
+    :returns: observations ``(frames, 3 * len(sites))`` (or ``(n, frames, ...)`` when ``n`` is
+        given); with ``return_states`` also the true states ``(..., frames, nx)``.
+    """
+    rng = np.random.default_rng(seed)
+    plan = scene.plan(torch.tensor(spot)) if plans is None else plans[spot]
+    X = ige.simulate(scene.body, plan, control_noise=np.asarray(scene.control_std()), n=1 if n is None else n,
+                     seed=int(rng.integers(2**31)))
+    X = np.asarray(X)[..., : scene.frames, :]
+    pts = scene.sensor.observe(torch.as_tensor(X)).numpy()
+    y = pts + scene.observation_noise * rng.standard_normal(pts.shape)
+    if n is None:
+        y, X = y[0], X[0]
+    return (y, X) if return_states else y
+
+
+def entropy(probs) -> np.ndarray:
+    """Shannon entropy (nats) of each row of ``probs`` (..., K)."""
+    p = np.asarray(probs, dtype=float)
+    return np.maximum(-np.sum(np.where(p > 0, p * np.log(np.where(p > 0, p, 1.0)), 0.0), -1), 0.0)
+
+
+def settling_frame(probs, true_spot: int) -> int:
+    """The first frame from which ``true_spot`` stays the MAP to the end; len(probs) if it never does."""
+    probs = np.asarray(probs)
+    wrong = np.nonzero(probs.argmax(-1) != true_spot)[0]
+    return 0 if len(wrong) == 0 else int(wrong[-1]) + 1
+
+
+def observations_from(scene: ParkingScene, observed) -> tuple[torch.Tensor, torch.Tensor]:
+    """Validate observed frames against a scene: (y, seen)."""
+    y, seen = as_observations(observed, 3 * len(scene.sites))
+    if y.shape[0] > scene.frames:
+        raise ValueError(f"{y.shape[0]} observed frames, more than the scene's {scene.frames}")
+    if not bool(seen.any()):
+        raise ValueError("no usable frame: every observed frame is lost")
+    return y, seen
+
+
+@functools.lru_cache(maxsize=1)
+def default_scene() -> ParkingScene:
+    """The built-in lot, loaded once."""
+    return ParkingScene.default()

@@ -1,0 +1,1 @@
+"""Goal inference: one generative program over any scene of goals (placeholder)."""

@@ -1,0 +1,243 @@
+"""A three-fingered MuJoCo hand around a cylinder on a vertical hinge, and its body.
+
+The scene of the report's dexterous-manipulation thrust (Kumar, Todorov & Levine 2016,
+"Optimal control with learned local models: application to dexterous manipulation"),
+built with ``mujoco.MjSpec``:
+
+* a cylinder standing on a vertical hinge (its only degree of freedom is its angle about
+  its own axis), with a little damping;
+* ``n_fingers`` planar two-link fingers (proximal and distal hinges, both about the
+  vertical axis), their bases spread evenly on a ring around the cylinder, each driven by
+  two position servos (``kp``), their sphere tips touching the cylinder's side at rest.
+
+All joints are hinges, so the state is ``x = [qpos, qvel]`` (``nx = 2 * (1 + 2 n)``), with
+the cylinder's angle first, and the control is the fingers' servo targets (``nu = 2 n``).
+Rolling a fingertip along the cylinder turns it by (tip travel) / (radius).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from .world import Body
+
+__all__ = ["HandScene", "build_hand", "ManipulationBody"]
+
+
+@dataclass(frozen=True)
+class HandScene:
+    """The scene description: sizes in metres, masses in kg, gains in N m / rad.
+
+    ``rest`` is the fingers' rest posture (proximal, distal angle, rad), the same for
+    every finger; the finger bases sit at the radius that puts the tip on the cylinder's
+    side in that posture, ``press`` metres further in (so the servos hold a light grip).
+    """
+
+    n_fingers: int = 3
+    cylinder_radius: float = 0.03
+    cylinder_half_height: float = 0.04
+    cylinder_mass: float = 0.2
+    cylinder_damping: float = 0.004
+    cylinder_armature: float = 2e-4
+    proximal_length: float = 0.05
+    distal_length: float = 0.04
+    tip_radius: float = 0.01
+    link_radius: float = 0.007
+    link_mass: float = 0.02
+    kp: float = 0.5
+    joint_damping: float = 0.02
+    joint_armature: float = 1e-4
+    friction: float = 1.2
+    rest: tuple = (0.4, -0.8)
+    press: float = 0.002
+    joint_range: tuple = ((-0.4, 1.2), (-1.8, 0.3))
+    timestep: float = 0.01
+
+    def __post_init__(self):
+        if int(self.n_fingers) != self.n_fingers or self.n_fingers < 2:
+            raise ValueError(f"HandScene: n_fingers must be an integer >= 2, got {self.n_fingers}")
+        for name in ("cylinder_radius", "proximal_length", "distal_length", "tip_radius", "kp", "timestep"):
+            if not np.isfinite(getattr(self, name)) or getattr(self, name) <= 0:
+                raise ValueError(f"HandScene: {name} must be positive, got {getattr(self, name)}")
+
+    def tip_in_finger_frame(self, q1: float, q2: float) -> np.ndarray:
+        """The fingertip's (x, y) in its finger's base frame (x points at the cylinder)."""
+        l1, l2 = self.proximal_length, self.distal_length
+        return np.array([l1 * np.cos(q1) + l2 * np.cos(q1 + q2), l1 * np.sin(q1) + l2 * np.sin(q1 + q2)])
+
+    def base_radius(self) -> float:
+        """Distance of each finger's base from the cylinder's axis."""
+        tx, ty = self.tip_in_finger_frame(*self.rest)
+        reach = self.cylinder_radius + self.tip_radius - self.press
+        return float(tx + np.sqrt(max(reach**2 - ty**2, 0.0)))
+
+
+def _add_finger_link(body, joint: str, length: float, joint_range, scene) -> None:
+    """A finger phalanx on ``body``: a hinge about z and a capsule of ``length`` along x."""
+    body.add_joint(
+        name=joint,
+        type=mujoco.mjtJoint.mjJNT_HINGE,
+        axis=[0, 0, 1],
+        range=list(joint_range),
+        damping=scene.joint_damping,
+        armature=scene.joint_armature,
+    )
+    body.add_geom(
+        type=mujoco.mjtGeom.mjGEOM_CAPSULE,
+        fromto=[0, 0, 0, length, 0, 0],
+        size=[scene.link_radius, 0, 0],
+        mass=scene.link_mass,
+        contype=0,
+        conaffinity=0,
+        rgba=[0.9, 0.7, 0.55, 1],
+    )
+
+
+def build_hand(scene: HandScene = HandScene()) -> mujoco.MjModel:
+    """Compile the hand-and-cylinder model of ``scene`` with ``mujoco.MjSpec``."""
+    spec = mujoco.MjSpec()
+    spec.modelname = "twirl_hand"
+    spec.compiler.degree = False
+    spec.option.timestep = scene.timestep
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec.worldbody.add_light(pos=[0, 0, 0.6], dir=[0, 0, -1])
+    spec.worldbody.add_geom(
+        type=mujoco.mjtGeom.mjGEOM_PLANE,
+        size=[0.3, 0.3, 0.01],
+        pos=[0, 0, -scene.cylinder_half_height - 0.01],
+        rgba=[0.85, 0.85, 0.85, 1],
+        contype=0,
+        conaffinity=0,
+    )
+
+    obj = spec.worldbody.add_body(name="cylinder", pos=[0, 0, 0])
+    obj.add_joint(
+        name="cylinder_angle",
+        type=mujoco.mjtJoint.mjJNT_HINGE,
+        axis=[0, 0, 1],
+        damping=scene.cylinder_damping,
+        armature=scene.cylinder_armature,
+    )
+    obj.add_geom(
+        name="cylinder",
+        type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+        size=[scene.cylinder_radius, scene.cylinder_half_height, 0],
+        mass=scene.cylinder_mass,
+        friction=[scene.friction, 0.005, 0.0001],
+        rgba=[0.2, 0.45, 0.8, 1],
+    )
+    obj.add_geom(
+        name="cylinder_mark",
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        pos=[scene.cylinder_radius * 0.6, 0, scene.cylinder_half_height],
+        size=[scene.cylinder_radius * 0.4, 0.004, 0.002],
+        mass=1e-4,
+        contype=0,
+        conaffinity=0,
+        rgba=[0.9, 0.2, 0.2, 1],
+    )
+    obj.add_site(name="cylinder_mark", pos=[scene.cylinder_radius, 0, scene.cylinder_half_height])
+
+    rb = scene.base_radius()
+    l1, l2 = scene.proximal_length, scene.distal_length
+    for i in range(scene.n_fingers):
+        phi = 2 * np.pi * i / scene.n_fingers + np.pi / 2
+        yaw = phi + np.pi
+        quat = [np.cos(yaw / 2), 0, 0, np.sin(yaw / 2)]
+        base = spec.worldbody.add_body(
+            name=f"finger{i}_proximal", pos=[rb * np.cos(phi), rb * np.sin(phi), 0], quat=quat
+        )
+        _add_finger_link(base, f"finger{i}_j1", l1, scene.joint_range[0], scene)
+        distal = base.add_body(name=f"finger{i}_distal", pos=[l1, 0, 0])
+        _add_finger_link(distal, f"finger{i}_j2", l2, scene.joint_range[1], scene)
+        distal.add_geom(
+            name=f"finger{i}_tip",
+            type=mujoco.mjtGeom.mjGEOM_SPHERE,
+            pos=[l2, 0, 0],
+            size=[scene.tip_radius, 0, 0],
+            mass=scene.link_mass / 2,
+            friction=[scene.friction, 0.005, 0.0001],
+            rgba=[0.8, 0.5, 0.4, 1],
+        )
+        distal.add_site(name=f"finger{i}_tip", pos=[l2, 0, 0])
+        for j in (1, 2):
+            act = spec.add_actuator(
+                name=f"finger{i}_a{j}", target=f"finger{i}_j{j}", trntype=mujoco.mjtTrn.mjTRN_JOINT
+            )
+            act.set_to_position(kp=scene.kp)
+            act.ctrllimited = True
+            act.ctrlrange = list(scene.joint_range[j - 1])
+    for i in range(scene.n_fingers):
+        for k in range(i + 1, scene.n_fingers):
+            spec.add_exclude(bodyname1=f"finger{i}_distal", bodyname2=f"finger{k}_distal")
+    spec.worldbody.add_camera(name="top", pos=[0, 0, 0.45], quat=[1, 0, 0, 0])
+    return spec.compile()
+
+
+class ManipulationBody(Body):
+    """The hand as a :class:`ppl_ige.physics.Body`: the compiled model, its state layout,
+    rollouts (``mujoco.rollout``), closed-loop batches (``mujoco.batch``), linearizations
+    (``mjd_transitionFD``) and the tracked sites' kinematics.
+
+    State ``x = [qpos, qvel]`` (shape ``(nx,)``), cylinder angle first; control ``u`` the
+    servo targets (shape ``(nu,)``, rad), clamped by MuJoCo to each joint's range. One
+    control step is one ``mj_step`` of ``dt = model.opt.timestep``. ``start`` is the rest
+    state: fingers in the rest posture settled on the cylinder (``settle_steps`` steps),
+    everything at rest and the cylinder's angle reset to 0. Tracked sites: the fingertips
+    ``finger{i}_tip`` and ``cylinder_mark`` on the cylinder's rim (its angle made visible).
+    """
+
+    def __init__(
+        self, scene: HandScene = HandScene(), horizon: int = 60, settle_steps: int = 100, planner=None
+    ):
+        model = build_hand(scene)
+        u_rest = np.tile(np.asarray(scene.rest, float), scene.n_fingers)
+        d = mujoco.MjData(model)
+        d.qpos[1:] = u_rest
+        d.ctrl[:] = u_rest
+        for _ in range(settle_steps):
+            mujoco.mj_step(model, d)
+        start = np.concatenate([[0.0], d.qpos[1:], np.zeros(model.nv)])
+        sites = tuple(f"finger{i}_tip" for i in range(scene.n_fingers)) + ("cylinder_mark",)
+        super().__init__(
+            model,
+            sites,
+            start=start,
+            horizon=horizon,
+            name="twirl_hand",
+            description=dataclasses.asdict(scene),
+            planner=planner,
+            threads=1,
+        )
+        self.scene = scene
+        self.u_rest = u_rest
+
+    def cache_key(self):
+        return ("ManipulationBody", dataclasses.astuple(self.scene), super().cache_key())
+
+    @property
+    def ctrl_range(self) -> np.ndarray:
+        """(nu, 2) the servo targets' limits (rad)."""
+        return self.model.actuator_ctrlrange.copy()
+
+    def rollout_policy(self, x0, policy, T: int):
+        """Closed-loop states (T+1, nx) and applied controls (T, nu) under ``policy(t, x) -> u``."""
+        d = mujoco.MjData(self.model)
+        self._set(d, np.asarray(x0, float))
+        xs = np.empty((T + 1, self.nx))
+        us = np.empty((T, self.nu))
+        xs[0] = x0
+        for t in range(T):
+            us[t] = self.clip_controls(policy(t, xs[t]))
+            d.ctrl[:] = us[t]
+            mujoco.mj_step(self.model, d)
+            self._get(d, xs[t + 1])
+        return xs, us
+
+    def cylinder_angle(self, X) -> np.ndarray:
+        """The cylinder's angle (rad) of states (..., nx)."""
+        return np.asarray(X)[..., 0]

@@ -1,0 +1,7 @@
+"""Tasks: what a planner optimizes for a body (the task protocol of :mod:`ppl_ige.protocols`)."""
+
+from .park import ParkingCosts, ParkTask
+from .quadratic import QuadraticTask
+from .reach import ReachTask
+
+__all__ = ["ReachTask", "ParkTask", "ParkingCosts", "QuadraticTask"]
