@@ -27,18 +27,11 @@ import numpy as np
 import torch
 
 import ppl_ige as ige
+from ppl_ige.goals import goal_model, online_posterior, plan_all_goals, settling_frame, synthetic_observations
 from ppl_ige.inference import enumerate as enumerate_posterior
 from ppl_ige.inference.importance import importance
 from ppl_ige.inference.smc import smc
-from ppl_ige.models.reaching import (
-    ReachingScene,
-    infer_online,
-    plan_all_targets,
-    reaching_model,
-    settling_frame,
-    synthetic_reach,
-    target_row_col,
-)
+from ppl_ige.models.reaching import ReachingScene, target_row_col
 from ppl_ige.models.reaching.continuous import (
     PlanBank,
     reaching_continuous_model,
@@ -64,15 +57,15 @@ def discrete(scene, plans, small):
     reaches = [(g, 100 + g) for g in ([0, 5, 10] if small else [0, 5, 10, 15, 3, 12, 6, 9])]
     rows = {}
     with ige.handlers.cache():
-        plan_all_targets(scene)
+        plan_all_goals(scene)
         for g, seed in reaches:
-            y = synthetic_reach(scene, g, seed=seed, plans=plans)
-            exact, t = timed(enumerate_posterior, reaching_model, scene, y, max_plate_nesting=0)
+            y = synthetic_observations(scene, g, seed=seed, plans=plans)
+            exact, t = timed(enumerate_posterior, goal_model, scene, y, max_plate_nesting=0)
             rows.setdefault(("enumerate", "-"), []).append((0.0, 0.0, t, float("nan")))
             for n in counts:
                 for name, fn, kw in (("importance", importance, dict(num_samples=n)),
                                      ("smc", smc, dict(num_particles=n, rejuvenate=True))):
-                    post, t = timed(fn, reaching_model, scene, y, seed=seed, max_plate_nesting=0, **kw)
+                    post, t = timed(fn, goal_model, scene, y, seed=seed, max_plate_nesting=0, **kw)
                     d = float(tv(post.step_probs("goal"), exact.step_probs("goal")).max())
                     z = abs(post.log_evidence - exact.log_evidence) / post.log_evidence_se
                     per_frame = (float(post.diagnostics["step_seconds"].mean()) * 1e3 if name == "smc"
@@ -133,8 +126,8 @@ def noise_scale(scene, plans, small):
           "| time (s) |")
     print("|---|---|---|---|---|---|---|")
     for g, s in cases:
-        y = synthetic_reach(dataclasses.replace(scene, observation_noise=s * scene.observation_noise), g,
-                            seed=50 + g, plans=plans)
+        noisier = dataclasses.replace(scene, observation_noise=s * scene.observation_noise)
+        y = synthetic_observations(noisier, g, seed=50 + g, plans=plans)
         methods = (("importance", importance, dict(num_samples=500 if small else 2000, batch_size=250)),
                    ("smc", smc, dict(num_particles=120 if small else 200, num_islands=4, rejuvenate=True,
                                      batch_size=200)))
@@ -152,8 +145,8 @@ def lock_in(scene, plans, small):
     best = None
     for seed in range(32 if small else 160):
         g = seed % 16
-        y = synthetic_reach(scene, g, seed=7000 + seed, plans=plans)
-        p = infer_online(scene, y, plans).numpy()
+        y = synthetic_observations(scene, g, seed=7000 + seed, plans=plans)
+        p = online_posterior(scene, y, plans).numpy()
         t = 10 + int(p[10:, g].argmin())
         (r1, c1), (r2, c2) = target_row_col(g), target_row_col(int(p[t].argmax()))
         neighbour = max(abs(r1 - r2), abs(c1 - c2)) == 1
@@ -171,13 +164,13 @@ def lock_in(scene, plans, small):
           "| log Z (mean) |")
     print("|---|---|---|---|---|")
     with ige.handlers.cache():
-        exact = enumerate_posterior(reaching_model, scene, y, max_plate_nesting=0)
+        exact = enumerate_posterior(goal_model, scene, y, max_plate_nesting=0)
         sp = exact.step_probs("goal").numpy()
         print(f"| enumerate | - | {sp[-1, g]:.3f} | {settling_frame(sp, g)} | {exact.log_evidence:.2f} |")
         for rej in (False, True):
             finals, settle, logz = [], [], []
             for s in seeds:
-                post = smc(reaching_model, scene, y, num_particles=n, num_islands=4, seed=s, rejuvenate=rej,
+                post = smc(goal_model, scene, y, num_particles=n, num_islands=4, seed=s, rejuvenate=rej,
                            ess_threshold=1.0, max_plate_nesting=0)
                 sp = post.step_probs("goal").numpy()
                 finals.append(sp[-1, g])
@@ -194,7 +187,7 @@ def main(argv=None):
     args = parser.parse_args(argv)
     small = args.small or os.environ.get("PPL_IGE_SMALL") == "1"
     scene = ReachingScene.default()
-    plans, t = timed(plan_all_targets, scene)
+    plans, t = timed(plan_all_goals, scene)
     print(f"# Inference benchmark (torch threads: {torch.get_num_threads()}; 16 plans in {t:.2f} s)")
     sections = {"1": discrete, "2": continuous, "3": noise_scale, "4": lock_in}
     for key in args.sections.split(","):

@@ -36,6 +36,7 @@ def main():
     args = ap.parse_args()
 
     import ppl_ige as ige
+    from ppl_ige import goals as G
     from ppl_ige.distributions import TrajectoryLikelihood
     from ppl_ige.models import coordination as cr
     from ppl_ige.models import parking
@@ -43,10 +44,10 @@ def main():
     scene = parking.ParkingScene.default()
     _ = scene.body, scene.sensor
     t0 = time.perf_counter()
-    plans = parking.plan_all_spots(scene)
+    plans = G.plan_all_goals(scene)
     cold = time.perf_counter() - t0
-    warm = _median(lambda: parking.plan_all_spots(scene), args.repeats)
-    y = parking.synthetic_drive(scene, 4, seed=0, plans=plans)
+    warm = _median(lambda: G.plan_all_goals(scene), args.repeats)
+    y = G.synthetic_observations(scene, 4, seed=0, plans=plans)
     track = TrajectoryLikelihood(plans, scene.sensor, scene.motion_noise, frames=scene.frames)
 
     def one_frame():
@@ -54,10 +55,10 @@ def main():
         for t in range(10):
             f.update(torch.as_tensor(y[t]))
     per_frame = _median(one_frame, args.repeats) / 10
-    online = _median(lambda: parking.infer_online(scene, y, plans), args.repeats)
+    online = _median(lambda: G.online_posterior(scene, y, plans), args.repeats)
     with ige.handlers.cache():
-        parking.plan_all_spots(scene)
-        enum = _median(lambda: parking.infer_enumerate(scene, y), args.repeats)
+        G.plan_all_goals(scene)
+        enum = _median(lambda: G.enumerated_posterior(scene, y), args.repeats)
     coord = _median(lambda: cr.coordinate(seed=0), max(1, args.repeats // 2))
 
     def cli(*a):

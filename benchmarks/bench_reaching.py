@@ -24,6 +24,7 @@ import torch
 
 import ppl_ige as ige
 import ppl_ige.distributions.trajectory as trajectory
+from ppl_ige import goals as G
 from ppl_ige.models import reaching as R
 
 
@@ -41,12 +42,12 @@ def bench_inference(scene, repeats):
     torch.broadcast_shapes((1,), (1,))
     with ige.handlers.cache() as cache:
         t0 = time.perf_counter()
-        plans = R.plan_all_targets(scene)
+        plans = G.plan_all_goals(scene)
         t_plan = time.perf_counter() - t0
         print(f"plan 16 targets from cold (in process): {t_plan * 1e3:.0f} ms; "
               f"max final hand error {plans.final_error.max() * 1e3:.2f} mm; "
               f"iterations {plans.iterations.tolist()}")
-        y = R.synthetic_reach(scene, 13, seed=0, plans=plans)
+        y = G.synthetic_observations(scene, 13, seed=0, plans=plans)
 
         def precompute():
             trajectory._PRECOMPUTED.clear()
@@ -56,7 +57,7 @@ def bench_inference(scene, repeats):
         print(f"EKF precomputation for 16 plans (nominal h, H, covariances, gains; once per plan set): "
               f"median {med * 1e3:.1f} ms, best {best * 1e3:.1f} ms")
         track = trajectory.TrajectoryLikelihood(plans, scene.sensor, scene.motion_noise, frames=scene.frames)
-        log_prior = torch.log(scene.goal_prior_tensor)
+        log_prior = torch.log(scene.goal_probs)
 
         per_frame = []
         for _ in range(repeats):
@@ -70,18 +71,18 @@ def bench_inference(scene, repeats):
               f"median {np.median(per_frame) * 1e6:.0f} us, "
               f"95th percentile {np.percentile(per_frame, 95) * 1e6:.0f} us")
 
-        med, best = median_time(lambda: R.infer_online(scene, y, plans), repeats)
+        med, best = median_time(lambda: G.online_posterior(scene, y, plans), repeats)
         print(f"whole {scene.frames}-frame online inference after planning (fast path, EKF precomputed): "
               f"median {med * 1e3:.1f} ms, best {best * 1e3:.1f} ms")
 
         def cold_online():
             trajectory._PRECOMPUTED.clear()
-            R.infer_online(scene, y, plans)
+            G.online_posterior(scene, y, plans)
 
         med, best = median_time(cold_online, max(3, repeats // 4))
         print(f"whole {scene.frames}-frame online inference after planning, EKF precomputation included: "
               f"median {med * 1e3:.1f} ms, best {best * 1e3:.1f} ms")
-        med, best = median_time(lambda: R.infer_enumerate(scene, y), max(3, repeats // 2))
+        med, best = median_time(lambda: G.enumerated_posterior(scene, y), max(3, repeats // 2))
         print(f"whole {scene.frames}-frame inference by ppl_ige.inference.enumerate of the Pyro model "
               f"({scene.frames} sites, plans from the cache): median {med * 1e3:.1f} ms, "
               f"best {best * 1e3:.1f} ms")

@@ -21,6 +21,7 @@ import time
 import numpy as np
 
 import ppl_ige as ige
+from ppl_ige import goals as G
 from ppl_ige.models import reaching as R
 
 SETTINGS = [(0.1, 0.15, 0.02), (0.0, 0.2, 0.03), (0.3, 0.1, 0.02)]
@@ -42,7 +43,7 @@ def run(scene, label, reaches, method):
         print("arrival frames:\n", scene.arrival_frames().reshape(4, 4))
     t0 = time.perf_counter()
     with ige.handlers.cache():
-        plans = R.plan_all_targets(scene)
+        plans = G.plan_all_goals(scene)
     hand = scene.body.site_positions(plans.states, "hand")[..., 0, :]
     err = np.linalg.norm(hand - scene.targets[:, None], axis=-1)
     arrive = scene.arrival_frames()

@@ -1,13 +1,18 @@
-"""Where the BToM data live, and loading Experiment 1's files.
+"""Where the BToM data live, and loading both experiments' files.
 
-The food-truck stimuli, percept model and reference predictions (Baker, Jara-Ettinger, Saxe
-& Tenenbaum 2017, public release clbaker/BToM) stay outside the repository. They are found,
-in order, at
+The food-truck and food-cart stimuli, Experiment 1's percept model and the reference
+predictions (Baker, Jara-Ettinger, Saxe & Tenenbaum 2017, public release clbaker/BToM,
+converted to JSON) stay outside the repository. They are found, in order, at
 
 1. the directory a user names (``--data DIR`` on the command line),
 2. the environment variable ``PPL_IGE_DATA``,
 3. ``../shared/data/btom`` beside the repository root (the parent of the ``ppl_ige``
    package directory for an editable install), or beside the current working directory.
+
+Every file goes through one reader (:func:`read_json`), whose errors are one line naming
+the file: :class:`DataNotFound` for a missing file, ``ValueError`` for one that is not JSON
+(e.g. truncated). Nothing is cached: a caller that reuses the data keeps the object that
+:func:`load_exp1` or :func:`load_exp2` returned.
 """
 
 from __future__ import annotations
@@ -19,15 +24,18 @@ from pathlib import Path
 
 import ppl_ige
 
-__all__ = ["find_data_dir", "DataNotFound", "load_exp1", "Exp1Data", "ANALYSED_EXCLUDED"]
+__all__ = ["find_data_dir", "DataNotFound", "read_json", "load_exp1", "Exp1Data", "load_exp2", "Exp2Data",
+           "ANALYSED_EXCLUDED"]
 
 ENV_VAR = "PPL_IGE_DATA"
 EXP1_FILES = ("exp1_stimuli.json", "exp1_percepts.json", "exp1_reference_predictions.json")
+EXP2_FILES = ("exp2_stimuli.json", "exp2_reference_predictions.json")
 ANALYSED_EXCLUDED = (11, 12, 22, 71, 72)
+"""Experiment 1 scenarios the authors left out of the analysis (flagged irrational)."""
 
 
 class DataNotFound(FileNotFoundError):
-    """None of the places the BToM data may live holds them."""
+    """None of the places the BToM data may live holds them, or a file is missing."""
 
 
 def _default_candidates() -> list[Path]:
@@ -37,7 +45,7 @@ def _default_candidates() -> list[Path]:
 
 
 def _looks_like_btom(path: Path) -> bool:
-    return path.is_dir() and any((path / f).is_file() for f in EXP1_FILES + ("exp2_stimuli.json",))
+    return path.is_dir() and any((path / f).is_file() for f in EXP1_FILES + EXP2_FILES[:1])
 
 
 def find_data_dir(explicit: str | os.PathLike | None = None) -> Path:
@@ -47,6 +55,8 @@ def find_data_dir(explicit: str | os.PathLike | None = None) -> Path:
     An explicit directory or environment variable that does not hold the files is an error
     (never silently replaced by the default).
 
+    :param explicit: a directory the user named (``--data DIR``), or None.
+    :returns: the directory, resolved.
     :raises DataNotFound: with a message naming every place that was tried.
     """
     if explicit is not None:
@@ -71,6 +81,48 @@ def find_data_dir(explicit: str | os.PathLike | None = None) -> Path:
     )
 
 
+def read_json(path: str | os.PathLike, needed_by: str = "") -> dict:
+    """One data file, parsed.
+
+    :param path: the file.
+    :param needed_by: what needs it, for the message of a missing file (e.g. "Experiment 2
+        needs exp2_stimuli.json, exp2_reference_predictions.json").
+    :returns: the parsed JSON object.
+    :raises DataNotFound: (one line, naming the file) if it does not exist.
+    :raises ValueError: (one line, naming the file) if it is not valid JSON, e.g. truncated.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise DataNotFound(f"{path} is missing" + (f" ({needed_by})" if needed_by else ""))
+    try:
+        with open(path) as fh:
+            return json.load(fh)
+    except json.JSONDecodeError as e:
+        raise ValueError(f"{path} is not valid JSON ({e.msg} at line {e.lineno}, column {e.colno}); "
+                         "is it truncated?") from None
+    except UnicodeDecodeError as e:
+        raise ValueError(f"{path} is not valid JSON (not UTF-8 text: {e.reason})") from None
+
+
+def _read_all(data_dir, names: tuple, experiment: int) -> tuple[Path, list]:
+    directory = find_data_dir(data_dir)
+    needed_by = f"Experiment {experiment} needs {', '.join(names)}"
+    return directory, [read_json(directory / name, needed_by) for name in names]
+
+
+def _model_key(model: str) -> str:
+    """A model name as the reference files spell it ("true-belief" -> "true_belief")."""
+    return model.replace("-", "_")
+
+
+def _beta_index(reference: dict, beta: float, name: str) -> int:
+    betas = reference["beta_values"]
+    matches = [i for i, b in enumerate(betas) if abs(b - beta) < 1e-9]
+    if not matches:
+        raise KeyError(f"no reference predictions at beta {beta} in {name}; the file has {betas}")
+    return matches[0]
+
+
 @dataclass(frozen=True)
 class Exp1Data:
     """Experiment 1's three files, parsed.
@@ -89,9 +141,14 @@ class Exp1Data:
 
     @property
     def scenarios(self) -> list[dict]:
+        """The 78 scenario entries of the stimuli file, in file order."""
         return self.stimuli["scenarios"]
 
     def scenario(self, scenario_id: int) -> dict:
+        """The stimuli entry of one scenario.
+
+        :raises KeyError: for an unknown id (one line, naming the known range).
+        """
         for s in self.scenarios:
             if s["id"] == scenario_id:
                 return s
@@ -104,24 +161,60 @@ class Exp1Data:
         return [s["id"] for s in self.scenarios if s["id"] not in ANALYSED_EXCLUDED]
 
     def reference_predictions(self, model: str, beta: float) -> dict:
-        """The authors' predictions at ``beta`` for ``model`` ("btom", "true_belief", "no_cost"):
-        {"desire": (78, 3) list, "belief": (78, 3) list}, scenario index = id - 1."""
-        betas = self.reference["beta_values"]
-        matches = [i for i, b in enumerate(betas) if abs(b - beta) < 1e-9]
-        if not matches:
-            raise KeyError(f"no reference predictions at beta {beta}; the file has {betas}")
-        m = self.reference["models"][model]
-        return {"desire": m["desire"][matches[0]], "belief": m["belief"][matches[0]]}
+        """The authors' predictions for one model at one of their betas.
+
+        :param model: "btom", "true-belief" or "no-cost" (or the file's "true_belief", "no_cost").
+        :param beta: one of the file's 20 betas.
+        :returns: {"desire": (78, 3) list, "belief": (78, 3) list}, scenario index = id - 1.
+        :raises KeyError: if the file has no predictions at ``beta``.
+        """
+        i = _beta_index(self.reference, beta, EXP1_FILES[2])
+        m = self.reference["models"][_model_key(model)]
+        return {"desire": m["desire"][i], "belief": m["belief"][i]}
+
+
+@dataclass(frozen=True)
+class Exp2Data:
+    """Experiment 2's two files, parsed.
+
+    :param stimuli: ``exp2_stimuli.json`` (grid, worlds, agent priors, scenarios).
+    :param reference: ``exp2_reference_predictions.json``;
+        ``reference["models"][name][beta_index][scenario_index][arrangement]``.
+    :param directory: where they were read from.
+    """
+
+    stimuli: dict
+    reference: dict
+    directory: Path
+
+    def reference_predictions(self, model: str, beta: float) -> list:
+        """The authors' posterior over the 6 rated arrangements, (19, 6) nested lists.
+
+        :param model: "btom", "true-belief" or "no-cost" (or the file's "true_belief", "no_cost").
+        :param beta: one of the file's 20 betas.
+        :raises KeyError: if the file has no predictions at ``beta``.
+        """
+        i = _beta_index(self.reference, beta, EXP2_FILES[1])
+        return self.reference["models"][_model_key(model)][i]
 
 
 def load_exp1(data_dir: str | os.PathLike | None = None) -> Exp1Data:
-    """Read Experiment 1's stimuli, percepts and reference predictions (see :func:`find_data_dir`)."""
-    directory = find_data_dir(data_dir)
-    loaded = []
-    for name in EXP1_FILES:
-        path = directory / name
-        if not path.is_file():
-            raise DataNotFound(f"{path} is missing (Experiment 1 needs {', '.join(EXP1_FILES)})")
-        with open(path) as fh:
-            loaded.append(json.load(fh))
+    """Read Experiment 1's stimuli, percepts and reference predictions.
+
+    :param data_dir: the data directory (default: see :func:`find_data_dir`).
+    :raises DataNotFound: no data directory, or one of the three files is missing.
+    :raises ValueError: a file is not valid JSON.
+    """
+    directory, loaded = _read_all(data_dir, EXP1_FILES, 1)
     return Exp1Data(*loaded, directory=directory)
+
+
+def load_exp2(data_dir: str | os.PathLike | None = None) -> Exp2Data:
+    """Read Experiment 2's stimuli and reference predictions.
+
+    :param data_dir: the data directory (default: see :func:`find_data_dir`).
+    :raises DataNotFound: no data directory, or one of the two files is missing.
+    :raises ValueError: a file is not valid JSON.
+    """
+    directory, loaded = _read_all(data_dir, EXP2_FILES, 2)
+    return Exp2Data(*loaded, directory=directory)

@@ -179,7 +179,7 @@ class CartAgent:
     def __init__(self, scene: CartScene, plan: BeliefSpacePlan, beta: float):
         self.scene, self.plan, self.beta = scene, plan, float(beta)
 
-    def policy(self, belief: torch.Tensor, state: int) -> dist.Categorical:
+    def policy(self, belief: torch.Tensor, state: int, world=None) -> dist.Categorical:
         """Boltzmann policy softmax(β Q(b, s, ·)) over the 6 actions, batch shape = belief.shape."""
         return dist.Categorical(logits=self.beta * self.plan.q[belief, state])
 
@@ -262,7 +262,7 @@ def observer(scene: CartScene, scenario: CartScenario, beta: float):
     for t, (state, action) in enumerate(zip(scenario.states, scenario.actions)):
         belief = ige.update_belief(agent, belief, state, w).sample()
         held.append(belief)
-        pyro.sample(f"action_{t}", ige.act(agent, belief, state), obs=torch.tensor(action))
+        pyro.sample(f"action_{t}", ige.act(agent, belief, state, w), obs=torch.tensor(action))
     return held
 
 

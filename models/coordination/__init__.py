@@ -2,16 +2,6 @@
 
 from ppl_ige.models.common.lazy import lazy_exports
 
-__all__ = [
-    "CoordinationScene", "CoordinationRun", "other_reach_model", "infer_other", "coordinate",
-]
+__all__ = ["CoordinationScene", "CoordinationRun", "OtherArm", "infer_other", "coordinate", "scene_from_dict"]
 
-__getattr__, __dir__ = lazy_exports(__name__, {
-    "N_OBJECTS": ".model",
-    "CoordinationScene": ".model",
-    "other_reach_model": ".model",
-    "infer_other": ".model",
-    "CoordinationRun": ".model",
-    "coordinate": ".model",
-    "scene_from_dict": ".model",
-})
+__getattr__, __dir__ = lazy_exports(__name__, dict.fromkeys(__all__, ".model"))

@@ -37,20 +37,15 @@ import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
-import pyro
-import pyro.distributions as dist
 import torch
-from pyro import poutine
 from tqdm.auto import tqdm
 
 import ppl_ige as ige
-from ppl_ige.distributions import TrajectoryLikelihood
-from ppl_ige.inference import enumerate as enumerate_posterior
-from ppl_ige.models.reaching import ReachingScene
-from ppl_ige.models.reaching import default_scene as default_reaching_scene
+from ppl_ige.goals import DiscreteGoals, enumerated_posterior
+from ppl_ige.models.reaching.scene import ReachingScene
 from ppl_ige.planning.tasks import ReachTask
 
-__all__ = ["CoordinationScene", "CoordinationRun", "other_reach_model", "infer_other", "coordinate"]
+__all__ = ["CoordinationScene", "CoordinationRun", "OtherArm", "infer_other", "coordinate"]
 
 N_OBJECTS = 2
 
@@ -78,7 +73,7 @@ class CoordinationScene:
     switch_hazard: float = 0.05
     conflict_threshold: float = 0.7
     tie_tolerance: float = 0.05
-    reaching: ReachingScene = field(default_factory=default_reaching_scene)
+    reaching: ReachingScene = field(default_factory=ReachingScene.default)
 
     def __post_init__(self):
         self.objects = np.asarray(self.objects, dtype=np.float64)
@@ -155,25 +150,61 @@ class CoordinationScene:
 # --- the observer's model of the other arm ------------------------------------------------------
 
 
-def other_reach_model(scene: CoordinationScene, arm: int, start, horizon: int, prior, observed):
-    """The reaching program for the other arm ``arm`` from a replanning point.
+@dataclass
+class OtherArm(DiscreteGoals):
+    """What one arm's observer knows of the other from a replanning point: a goal scene of
+    :func:`ppl_ige.goals.goal_model` whose goals are the two objects.
 
     ``goal ~ prior``; its plan from ``start`` over ``horizon`` steps; the EKF score of each
-    observed hand frame (``observed (n, 3)`` in the arm's frame, frame 0 at ``start``).
+    observed hand frame (in the other arm's frame, frame 0 at ``start``).
+
+    :param scene: the two arms and objects.
+    :param arm: which arm is observed (0 or 1).
+    :param start: (nx,) its state at the replanning point.
+    :param horizon: the steps left.
+    :param prior: (2,) the prior over its object.
     """
-    goal = pyro.sample("goal", dist.Categorical(logits=torch.as_tensor(prior, dtype=torch.float64).log()))
-    plan = ige.plan(scene.body, scene.reach_task(arm, goal), start=start, horizon=horizon)
-    track = TrajectoryLikelihood(plan, scene.sensor, scene.motion_noise)
-    for t, frame in enumerate(track.steps(observed)):
-        with poutine.mask(mask=frame.seen):
-            pyro.sample(f"hand_{t}", frame.predictive, obs=frame.y)
+
+    scene: CoordinationScene
+    arm: int
+    start: np.ndarray
+    horizon: int
+    prior: np.ndarray
+
+    observation_name = "hand"
+    frames = None
+
+    @property
+    def goal_probs(self) -> torch.Tensor:
+        return torch.as_tensor(self.prior, dtype=torch.float64)
+
+    @property
+    def plan_options(self) -> dict:
+        return {"start": self.start, "horizon": self.horizon}
+
+    def task(self, goal) -> ReachTask:
+        return self.scene.reach_task(self.arm, goal)
+
+    @property
+    def body(self):
+        return self.scene.body
+
+    @property
+    def sensor(self):
+        return self.scene.sensor
+
+    @property
+    def motion_noise(self):
+        return self.scene.motion_noise
+
+    @property
+    def control_noise_std(self) -> float:
+        return self.scene.reaching.control_noise
 
 
 def infer_other(scene: CoordinationScene, arm: int, start, horizon: int, prior, observed) -> np.ndarray:
     """P(other's object | its hand so far since ``start``) after every observed frame, ``(n, 2)``."""
-    post = enumerate_posterior(other_reach_model, scene, arm, start, horizon, prior, observed,
-                               max_plate_nesting=0)
-    return post.step_probs("goal").numpy()
+    return enumerated_posterior(OtherArm(scene, arm, start, horizon, prior), observed).numpy()
 
 
 # --- the interaction ----------------------------------------------------------------------------

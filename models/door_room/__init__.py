@@ -1,15 +1,7 @@
-"""A point mass in a room with two doors, heading for one of them: a new model from the primitives."""
+"""A point mass in a room with two doors, heading for one of them: a new model in a few lines."""
 
 from ppl_ige.models.common.lazy import lazy_exports
 
-__all__ = [
-    "DOORS", "room_body", "door_task", "door_model", "walk_to",
-]
+__all__ = ["DOORS", "DoorRoom", "door_task", "room_body"]
 
-__getattr__, __dir__ = lazy_exports(__name__, {
-    "DOORS": ".model",
-    "door_task": ".model",
-    "door_model": ".model",
-    "walk_to": ".model",
-    "room_body": ".model",
-})
+__getattr__, __dir__ = lazy_exports(__name__, dict.fromkeys(__all__, ".model"))

@@ -1,26 +1,28 @@
-"""A point mass in a room with two doors, heading for one of them: a new model from the primitives.
+"""A point mass in a room with two doors, heading for one of them: a new model in a few lines.
 
-Tutorial 00 writes this model the way a user would: a body built with ``mujoco.MjSpec``
-(a puck on two slide joints pushed by two force motors, no gravity: the room seen from
-above), the engine's iLQG planner and EKF likelihood, and a three-line goal prior. Any of
-``enumerate``, ``importance`` and ``smc`` then infers the door from the path so far.
+Tutorial 00 builds this model the way a user would: a body (:func:`ppl_ige.physics.room.room_body`,
+a puck on two slide joints pushed by two force motors, no gravity: the room seen from above,
+built with ``mujoco.MjSpec``), the engine's iLQG planner and EKF likelihood, and a scene that
+names the goals, their prior and the sensor. That scene is all the goal-inference program
+:func:`ppl_ige.goals.goal_model` needs; any of ``enumerate``, ``importance`` and ``smc`` then
+infers the door from the path so far.
 """
 
 from __future__ import annotations
 
-import numpy as np
-import pyro
-import pyro.distributions as dist
-import torch
-from pyro import poutine
+from dataclasses import dataclass
+from functools import cached_property
 
-import ppl_ige as ige
-from ppl_ige.distributions import MotionNoise, Sensor, TrajectoryLikelihood
+import numpy as np
+import torch
+
+from ppl_ige.distributions import MotionNoise, Sensor
+from ppl_ige.goals import DiscreteGoals
 from ppl_ige.physics.room import room_body
 from ppl_ige.physics.world import Body
 from ppl_ige.planning.tasks import ReachTask
 
-__all__ = ["DOORS", "room_body", "door_task", "door_model", "walk_to"]
+__all__ = ["DOORS", "DoorRoom", "door_task", "room_body"]
 
 DOORS = np.array([[-1.0, 2.0, 0.0], [1.0, 2.0, 0.0]])
 """Where the two doors are (metres): in the far wall of a 4 m x 2 m room, left and right."""
@@ -31,24 +33,42 @@ def door_task(door) -> ReachTask:
     return ReachTask("puck", DOORS[np.asarray(door)], control_weight=0.01)
 
 
-def door_model(body: Body, observed, noise: float = 0.05, control_noise: float = 0.3):
-    """Which door: a prior, a plan per door, the EKF score of each observed frame (one site per frame).
+@dataclass
+class DoorRoom(DiscreteGoals):
+    """The goal-inference scene of the room: which door is the puck heading for?
 
-    :param observed: (n, 3) puck positions seen so far (NaN rows: lost frames).
+    :param body: the room (:func:`room_body`); a plan spans its whole horizon.
+    :param noise: the sensor's std on each coordinate of the puck, metres.
+    :param control_noise: the std of the noise on each motor's force, newtons (the walk's and
+        the observer's filter's).
     """
-    door = pyro.sample("door", dist.Categorical(torch.tensor([0.5, 0.5], dtype=torch.float64)))
-    plan = ige.plan(body, door_task(door))
-    track = TrajectoryLikelihood(plan, Sensor(body, ("puck",), noise), MotionNoise(control_std=control_noise))
-    for t, frame in enumerate(track.steps(observed)):
-        with poutine.mask(mask=frame.seen):
-            pyro.sample(f"puck_{t}", frame.predictive, obs=frame.y)
 
+    body: Body
+    noise: float = 0.05
+    control_noise: float = 0.3
 
-def walk_to(body: Body, door: int, seed: int, noise: float = 0.05, control_noise: float = 0.3) -> np.ndarray:
-    """A synthetic walk to ``door``: its plan rolled out with noisy controls, seen with noise, (T+1, 3)."""
-    rng = np.random.default_rng(seed)
-    plan = ige.plan(body, door_task([door]))[0]
-    X = np.asarray(ige.simulate(body, plan, control_noise=control_noise, seed=int(rng.integers(2**31))))
-    X = X.reshape(-1, X.shape[-1])
-    seen = Sensor(body, ("puck",), noise).observe(torch.as_tensor(X)).numpy()
-    return seen + noise * rng.standard_normal(seen.shape)
+    goal_name = "door"
+    observation_name = "puck"
+    frames = None
+
+    @property
+    def goal_probs(self) -> torch.Tensor:
+        """Both doors equally likely."""
+        return torch.tensor([0.5, 0.5], dtype=torch.float64)
+
+    def task(self, door) -> ReachTask:
+        """:func:`door_task`."""
+        return door_task(door)
+
+    @cached_property
+    def sensor(self) -> Sensor:
+        """The puck's position, seen with ``noise``."""
+        return Sensor(self.body, ("puck",), self.noise)
+
+    @property
+    def motion_noise(self) -> MotionNoise:
+        return MotionNoise(control_std=self.control_noise)
+
+    @property
+    def control_noise_std(self) -> float:
+        return self.control_noise

@@ -1,4 +1,5 @@
-"""``ppl-ige grid-game``: repeated play of a grid game between two model players (issue 5)."""
+"""``ppl-ige grid-game``: repeated play of a grid game between two model players
+(Kleiman-Weiner et al. 2016)."""
 
 from __future__ import annotations
 
@@ -9,6 +10,7 @@ from ..cli import add_command
 
 
 def _positive_int(text):
+    """``argparse`` type: an integer >= 1."""
     try:
         value = int(text)
     except ValueError:
@@ -19,6 +21,7 @@ def _positive_int(text):
 
 
 def _non_negative_float(text):
+    """``argparse`` type: a finite number >= 0."""
     try:
         value = float(text)
     except ValueError:
@@ -29,6 +32,10 @@ def _non_negative_float(text):
 
 
 def register(subparsers) -> None:
+    """Add the ``grid-game`` command.
+
+    :param subparsers: the CLI's subparsers.
+    """
     p = add_command(subparsers, "grid-game",
                     help="two model players cooperate or compete in a grid game (Kleiman-Weiner 2016)",
                     description="Repeated play of grid game A-D between two model players that infer each "
@@ -46,11 +53,17 @@ def register(subparsers) -> None:
 
 
 def run(args) -> int:
-    from ppl_ige.models.cli import print_json
-    from ppl_ige.models.grid_games import play_match
+    """Play one match and print it (a table, or one JSON object with ``--json``).
 
+    :param args: the parsed arguments.
+    :returns: the exit status, 0.
+    """
+    from ppl_ige.models.cli import print_json
+    from ppl_ige.models.grid_games import PolicyTables, make_game, play_match
+
+    tables = PolicyTables(make_game(args.game), beta=args.beta)
     match = play_match(args.game, rounds=args.rounds, seed=args.seed, lesion=args.lesion, beta=args.beta,
-                       norm_weight=args.norm_bonus)
+                       norm_weight=args.norm_bonus, tables=tables)
     if args.json:
         print_json(match.to_json())
         return 0

@@ -1,29 +1,25 @@
-"""A dexterous-manipulation scene: a three-fingered hand that twirls a cylinder."""
+"""The manipulation family: a three-fingered hand that twirls a cylinder or holds a pose.
+
+The model (skills, sensor, demonstrations, observer) is :mod:`.model`; the hand, its task
+class and the stacked plans are engine pieces (:mod:`ppl_ige.physics.hand`,
+:mod:`ppl_ige.planning.tasks`, :mod:`ppl_ige.planning.plans`), re-exported here.
+"""
 
 from ppl_ige.models.common.lazy import lazy_exports
 
-__all__ = [
-    "HandScene", "build_hand", "ManipulationBody", "QuadraticTask", "twirl_task", "hold_task",
-    "twirl_candidates", "hold_candidates", "HOLD_POSES", "goal_tasks", "StackedPlan", "stack_plans",
+_MODEL = (
+    "twirl_task", "hold_task", "twirl_candidates", "hold_candidates", "HOLD_POSES", "goal_tasks",
     "tracking_sensor", "DEFAULT_MOTION_NOISE", "demonstrate", "manipulation_observer", "infer_goal",
-]
+)
+_ENGINE = {
+    "HandScene": "ppl_ige.physics.hand",
+    "build_hand": "ppl_ige.physics.hand",
+    "ManipulationBody": "ppl_ige.physics.hand",
+    "QuadraticTask": "ppl_ige.planning.tasks",
+    "StackedPlan": "ppl_ige.planning.plans",
+    "stack_plans": "ppl_ige.planning.plans",
+}
 
-__getattr__, __dir__ = lazy_exports(__name__, {
-    "twirl_task": ".model",
-    "HOLD_POSES": ".model",
-    "hold_task": ".model",
-    "twirl_candidates": ".model",
-    "hold_candidates": ".model",
-    "goal_tasks": ".model",
-    "tracking_sensor": ".model",
-    "DEFAULT_MOTION_NOISE": ".model",
-    "demonstrate": ".model",
-    "manipulation_observer": ".model",
-    "infer_goal": ".model",
-    "HandScene": ".model",
-    "ManipulationBody": ".model",
-    "build_hand": ".model",
-    "StackedPlan": ".model",
-    "stack_plans": ".model",
-    "QuadraticTask": ".model",
-})
+__all__ = [*_MODEL, *_ENGINE]
+
+__getattr__, __dir__ = lazy_exports(__name__, {**{name: ".model" for name in _MODEL}, **_ENGINE})

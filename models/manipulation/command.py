@@ -68,12 +68,13 @@ def run(args) -> int:
     import warnings
 
     import ppl_ige as ige
+    from ppl_ige.physics.hand import ManipulationBody
     from ppl_ige.planning.ilqg import ILQG
     from ppl_ige.planning.local_models import LearnedLocalModels
 
     from . import model as M
 
-    body = M.ManipulationBody()
+    body = ManipulationBody()
     candidates, tasks = M.goal_tasks(body, args.task, horizon=body.horizon)
     if args.task == "twirl":
         goal = (1 if args.direction == "ccw" else -1, float(args.angle))
@@ -107,7 +108,7 @@ def run(args) -> int:
         t0 = time.perf_counter()
         sensor = M.tracking_sensor(body)
         _, observed = M.demonstrate(body, plan, sensor, seed=args.seed + 1)
-        post = M.infer_goal(body, tasks, planner, observed, sensor)
+        post = M.infer_goal(body, tasks, planner, sensor, observed)
         timing["goal_inference"] = time.perf_counter() - t0
     posterior = [float(p) for p in post.probs("goal")]
     costs = [float(c) for c in plan.costs]

@@ -1,30 +1,21 @@
-"""A dexterous-manipulation scene: a three-fingered hand that twirls a cylinder.
+"""The manipulation model: hand skills, their tracking sensor, demonstrations and the observer.
 
-The report's third thrust (Kumar, Todorov & Levine 2016, "Optimal control with learned
-local models: application to dexterous manipulation", Fig. 7) learns hand skills, holding
-a pose and twirling an object, from tens of trials. This module builds the scene those
-skills run in, with ``mujoco.MjSpec``:
+The dexterous-manipulation thrust follows Kumar, Todorov & Levine (2016, "Optimal control
+with learned local models: application to dexterous manipulation", Fig. 7): hand skills,
+holding a pose and twirling an object, learned from tens of trials. The hand is
+:class:`ppl_ige.physics.hand.ManipulationBody`; this module holds what the model adds to it.
 
-* a cylinder standing on a vertical hinge (its only degree of freedom is its angle about
-  its own axis), with a little damping;
-* ``n_fingers`` planar two-link fingers (proximal and distal hinges, both about the
-  vertical axis), their bases spread evenly on a ring around the cylinder, each driven by
-  two position servos (``kp``), their sphere tips touching the cylinder's side at rest.
-
-All joints are hinges, so the state is ``x = [qpos, qvel]`` (``nx = 2 * (1 + 2 n)``), with
-the cylinder's angle first, and the control is the fingers' servo targets (``nu = 2 n``).
-Rolling a fingertip along the cylinder turns it by (tip travel) / (radius).
-
-Two skills, each a quadratic cost on ``z = [x; u]`` (:class:`QuadraticTask`):
+Two skills, each a quadratic cost on ``z = [x; u]`` (:class:`ppl_ige.planning.tasks.QuadraticTask`):
 
 * :func:`twirl_task`: turn the cylinder clockwise (``direction = -1``) or counter-clockwise
   (``+1``) to a target angle and keep it there;
 * :func:`hold_task`: bring the fingers to a target pose and hold it.
 
-:class:`ManipulationBody` wraps the compiled model in the body interface of
-:mod:`ppl_ige.physics.world` (``nx, nu, dt, start, step, rollout, simulate, linearize,
-cache_key``) so the learned-local-model planner, iLQG on the true model and the EKF
-likelihood all run on it.
+:func:`goal_tasks` gives a skill's candidate goals and their tasks, :func:`tracking_sensor`
+observes the fingertips and the cylinder's rim, :func:`demonstrate` runs a learned skill on
+the real physics and observes it, and :func:`manipulation_observer` / :func:`infer_goal`
+read the goal back from the observed frames (the EKF likelihood over each candidate's
+learned closed loop, exact enumeration).
 """
 
 from __future__ import annotations
@@ -37,23 +28,17 @@ from pyro import poutine
 
 import ppl_ige as ige
 from ppl_ige.distributions.trajectory import MotionNoise, Sensor, TrajectoryLikelihood
-from ppl_ige.physics.hand import HandScene, ManipulationBody, build_hand
-from ppl_ige.planning.plans import StackedPlan, stack_plans
+from ppl_ige.physics.hand import ManipulationBody
+from ppl_ige.planning.plans import stack_plans
 from ppl_ige.planning.tasks import QuadraticTask
 
 __all__ = [
-    "HandScene",
-    "build_hand",
-    "ManipulationBody",
-    "QuadraticTask",
     "twirl_task",
     "hold_task",
     "twirl_candidates",
     "hold_candidates",
     "HOLD_POSES",
     "goal_tasks",
-    "StackedPlan",
-    "stack_plans",
     "tracking_sensor",
     "DEFAULT_MOTION_NOISE",
     "demonstrate",
@@ -63,6 +48,7 @@ __all__ = [
 
 
 def _check_horizon(horizon):
+    """``horizon`` as an int; raises ``ValueError`` unless it is an integer >= 2."""
     if int(horizon) != horizon or horizon < 2:
         raise ValueError(f"horizon must be an integer >= 2, got {horizon}")
     return int(horizon)
@@ -78,12 +64,18 @@ def twirl_task(
     control_weight: float = 0.02,
     final_weight: float = 10.0,
 ) -> QuadraticTask:
-    """Twirl the cylinder to ``direction * angle`` radians (``direction`` +1 counter-clockwise,
-    -1 clockwise, seen from above) and hold it there.
+    """Twirl the cylinder to ``direction * angle`` radians and hold it there.
 
     Cost per step: ``angle_weight/2 (theta - theta*)^2 + velocity_weight/2 |qvel|^2 +
     control_weight/2 |u - u_rest|^2``; at the end ``final_weight`` times the angle and
     velocity terms.
+
+    :param body: the hand.
+    :param direction: +1 counter-clockwise, -1 clockwise (seen from above).
+    :param angle: the target angle's magnitude, in (0, pi] rad.
+    :param horizon: T, in control steps.
+    :param angle_weight: and ``velocity_weight``, ``control_weight``, ``final_weight``: the weights above.
+    :returns: the task, with ``goal = (direction, angle)``.
     """
     if direction not in (-1, 1):
         raise ValueError(
@@ -124,9 +116,16 @@ def hold_task(
     control_weight: float = 0.02,
     final_weight: float = 10.0,
 ) -> QuadraticTask:
-    """Bring every finger to ``pose`` (a name in :data:`HOLD_POSES` or a (proximal, distal)
-    pair, rad) and hold it: ``pose_weight/2 |q_fingers - q*|^2 + velocity_weight/2 |qvel|^2 +
-    control_weight/2 |u - q*|^2`` per step, ``final_weight`` times the first two at the end."""
+    """Bring every finger to ``pose`` and hold it: ``pose_weight/2 |q_fingers - q*|^2 +
+    velocity_weight/2 |qvel|^2 + control_weight/2 |u - q*|^2`` per step, ``final_weight``
+    times the first two at the end.
+
+    :param body: the hand.
+    :param pose: a name in :data:`HOLD_POSES` or a (proximal, distal) pair (rad).
+    :param horizon: T, in control steps.
+    :param pose_weight: and ``velocity_weight``, ``control_weight``, ``final_weight``: the weights above.
+    :returns: the task, with ``goal = (name, proximal, distal)``.
+    """
     name = pose if isinstance(pose, str) else "custom"
     if isinstance(pose, str):
         if pose not in HOLD_POSES:
@@ -152,7 +151,11 @@ def hold_task(
 
 
 def twirl_candidates(angles=(0.4, 0.8)) -> list:
-    """The discrete goal set for goal inference: (direction, angle) for both directions."""
+    """The discrete goal set of the twirl: (direction, angle) for both directions.
+
+    :param angles: the target angles' magnitudes (rad).
+    :returns: ``[(-1, a) for a in angles] + [(1, a) for a in angles]``.
+    """
     return [(d, float(a)) for d in (-1, 1) for a in angles]
 
 
@@ -162,10 +165,13 @@ def hold_candidates() -> list:
 
 
 def goal_tasks(body: ManipulationBody, skill: str, horizon: int = 60):
-    """The candidate goals of a skill and their tasks: ``(candidates, tasks)``.
+    """The candidate goals of a skill and their tasks.
 
-    ``"twirl"``: (direction, angle) pairs of :func:`twirl_candidates`; ``"hold"``: the pose
-    names of :func:`hold_candidates`.
+    :param body: the hand.
+    :param skill: ``"twirl"`` ((direction, angle) pairs of :func:`twirl_candidates`) or
+        ``"hold"`` (the pose names of :func:`hold_candidates`).
+    :param horizon: T, in control steps.
+    :returns: ``(candidates, tasks)``, two lists of K.
     """
     if skill == "twirl":
         candidates = twirl_candidates()
@@ -177,9 +183,13 @@ def goal_tasks(body: ManipulationBody, skill: str, horizon: int = 60):
 
 
 def tracking_sensor(body: ManipulationBody, noise_std: float = 0.01) -> Sensor:
-    """Tracking of the hand and object: the fingertips and the cylinder's rim mark, with
-    ``noise_std`` metres of Gaussian noise per coordinate (``m = 3 (n_fingers + 1)``);
-    the default 1 cm is a depth camera's, about 0.002 a marker-based motion capture's."""
+    """Tracking of the hand and object: the fingertips and the cylinder's rim mark.
+
+    :param body: the hand.
+    :param noise_std: metres of Gaussian noise per coordinate; the default 1 cm is a depth
+        camera's, about 0.002 a marker-based motion capture's.
+    :returns: the sensor, ``m = 3 (n_fingers + 1)`` coordinates per frame.
+    """
     return Sensor(body, sites=body.tracked_sites, noise_std=noise_std)
 
 
@@ -189,10 +199,15 @@ local models' misfit of contact dynamics."""
 
 
 def demonstrate(body: ManipulationBody, plan, sensor: Sensor, seed=None, stochastic: bool = True):
-    """A demonstration of a learned skill: run its controller on the real physics (with its
-    exploration noise when ``stochastic``) and observe it through ``sensor``.
+    """A demonstration of a learned skill: run its controller on the real physics and
+    observe it through ``sensor``.
 
-    Returns ``(states (T+1, nx), observed (T+1, m))``.
+    :param body: the hand.
+    :param plan: a :class:`~ppl_ige.planning.local_models.LocalModelsPlan` (its ``controller``).
+    :param sensor: the observation model; its noise is added to the observed frames.
+    :param seed: seed of the exploration and observation noise.
+    :param stochastic: run the controller with its exploration noise.
+    :returns: ``(states (T+1, nx), observed (T+1, m))``.
     """
     rng = np.random.default_rng(seed)
     ctrl = plan.controller
@@ -217,10 +232,19 @@ def manipulation_observer(
     """The observer's model: a goal among ``tasks``, the skill ``ige.plan`` learns (or plans)
     for it, and the observed frames scored by the EKF over that skill's closed loop.
 
-    ``goal ~ Categorical(prior)``; for each frame t (DESIGN.md's sequential protocol)
-    ``y_t ~ p(y_t | y_{0:t-1}, plan_goal)`` (:class:`TrajectoryLikelihood`, one
-    site ``frame_t``). Plans come from the ``plan`` primitive, so ``ige.handlers.cache``
-    memoizes them across runs.
+    ``goal ~ Categorical(prior)``; for each frame t ``y_t ~ p(y_t | y_{0:t-1}, plan_goal)``
+    (:class:`TrajectoryLikelihood`, one site ``frame_t``; docs/architecture.md, "Sequential
+    models"). Plans come from the ``plan`` primitive, so ``ige.handlers.cache`` memoizes
+    them across runs.
+
+    :param body: the hand.
+    :param tasks: the K candidate goals' tasks.
+    :param planner: the planner of every candidate's skill.
+    :param sensor: the observation model.
+    :param observed: (n, m) observed frames, n <= T+1.
+    :param noise: the motion noise the observer's filter assumes.
+    :param prior: (K,) goal probabilities, default uniform.
+    :returns: the goal index (the enumerated goals under enumeration).
     """
     plans = stack_plans([ige.plan(body, task, planner=planner) for task in tasks])
     track = TrajectoryLikelihood(plans, sensor, noise, frames=len(observed))
@@ -242,9 +266,13 @@ def manipulation_observer(
     return goal
 
 
-def infer_goal(body, tasks, planner, observed, sensor, noise: MotionNoise = DEFAULT_MOTION_NOISE, prior=None):
-    """The exact posterior over ``tasks`` given ``observed`` frames (enumeration); a
-    :class:`ppl_ige.inference.Posterior` with ``probs("goal")`` and ``step_probs("goal")``."""
+def infer_goal(body, tasks, planner, sensor, observed, noise: MotionNoise = DEFAULT_MOTION_NOISE, prior=None):
+    """The exact posterior over ``tasks`` given ``observed`` frames, by enumeration of
+    :func:`manipulation_observer` (the same arguments).
+
+    :returns: a :class:`ppl_ige.inference.Posterior` with ``probs("goal")`` (K,) and
+        ``step_probs("goal")`` (n, K).
+    """
     from ppl_ige.inference import enumerate as enumerate_posterior
 
     return enumerate_posterior(manipulation_observer, body, tasks, planner, sensor, observed, noise, prior)

@@ -10,6 +10,7 @@ numbered from 0 in the scene's order (the built-in lot: 0-2 the left row, near t
 from __future__ import annotations
 
 from ..cli import CliError, add_command
+from ..common.goal_command import leading_goals, plan_and_infer, settling_line
 
 
 def register(subparsers) -> None:
@@ -23,39 +24,30 @@ def register(subparsers) -> None:
     p.set_defaults(func=run)
 
 
-def _summary(scene, probs, spot, timing):
-    from .model import entropy, settling_frame
+def _summary(scene, result):
+    from ppl_ige.goals import entropy
 
+    probs, spot, timing = result["probs"], result["goal"], result["timing"]
     n = len(probs)
     x, y, th = scene.spots[spot]
-    settle = settling_frame(probs, spot)
     lines = [f"true spot: {spot} at ({x:.1f}, {y:.1f}) m, heading {th:.2f} rad; "
-             f"{scene.n_spots} spots, {n} frames of {scene.body.dt:.2f} s"]
-    lines.append(f"settles on the true spot from frame {settle} of {n}" if settle < n
-                 else f"the MAP spot at the last frame is not the true one (P(true) = {probs[-1, spot]:.3f})")
+             f"{scene.n_spots} spots, {n} frames of {scene.body.dt:.2f} s",
+             settling_line(probs, spot, "spot")]
     H = entropy(probs)
     marks = sorted({f for f in (0, n // 8, n // 4, 3 * n // 8, n // 2, 3 * n // 4, n - 1) if 0 <= f < n})
-    lines.append("leading spots (index: probability), entropy in nats:")
-    for f in marks:
-        top = probs[f].argsort()[::-1][:3]
-        leading = "  ".join(f"{k}: {probs[f, k]:.3f}" for k in top)
-        lines.append(f"  frame {f:3d}: {leading}   H = {H[f]:.2f}")
+    lines += leading_goals(probs, marks, "spots, entropy H in nats", extra=lambda f: f"   H = {H[f]:.2f}")
     lines.append(f"time: plan {scene.n_spots} spots {timing['plan']:.3f} s, infer {timing['infer']:.3f} s")
     return "\n".join(lines)
 
 
 def run(args) -> int:
-    import time
-
     import numpy as np
 
-    import ppl_ige as ige
-
-    from ..cli import print_json
-    from . import model as parking
+    from ..cli import print_json, save_figure
+    from .scene import ParkingScene
 
     try:
-        scene = parking.ParkingScene.load(args.scene) if args.scene else parking.ParkingScene.default()
+        scene = ParkingScene.load(args.scene) if args.scene else ParkingScene.default()
     except ValueError as e:
         raise CliError(f"--scene: {e}") from None
     if args.spot is not None and not 0 <= args.spot < scene.n_spots:
@@ -63,27 +55,14 @@ def run(args) -> int:
     spot = int(np.random.default_rng(args.seed).integers(scene.n_spots)) if args.spot is None else args.spot
 
     _ = scene.body, scene.sensor          # build the MuJoCo model and the kinematics before timing the plans
-    with ige.handlers.cache():
-        t0 = time.perf_counter()
-        plans = parking.plan_all_spots(scene)
-        t_plan = time.perf_counter() - t0
-        observed, states = parking.synthetic_drive(scene, spot, args.seed, plans=plans, return_states=True)
-        t0 = time.perf_counter()
-        probs = parking.infer_enumerate(scene, observed).numpy().astype(np.float64)
-        t_infer = time.perf_counter() - t0
-    probs = probs / probs.sum(-1, keepdims=True)
-    timing = {"plan": t_plan, "infer": t_infer}
+    result = plan_and_infer(scene, goal=spot, seed=args.seed)
+    probs = result["probs"]
 
     if args.plot:
-        import matplotlib
-
-        matplotlib.use("Agg")
         from .plots import plot_summary
 
-        try:
-            plot_summary(scene, probs, spot, states=states, observed=observed, plans=plans, path=args.plot)
-        except OSError as e:
-            raise CliError(f"--plot: cannot write {args.plot}: {e}") from None
+        save_figure(plot_summary, args.plot, scene, probs, spot, states=result["states"],
+                    observed=result["observed"], plans=result["plans"])
 
     if args.json:
         print_json({
@@ -95,10 +74,10 @@ def run(args) -> int:
             "frames": int(scene.frames),
             "true_target": spot,
             "posterior": [[float(p) for p in row] for row in probs],
-            "timing_s": timing,
+            "timing_s": result["timing"],
         })
     else:
-        print(_summary(scene, probs, spot, timing))
+        print(_summary(scene, result))
         if args.plot:
             print(f"figure: {args.plot}")
     return 0

@@ -11,11 +11,15 @@ all 16 targets from cold in this process).
 
 from __future__ import annotations
 
-import math
-
 from ..cli import CliError, add_command
+from ..common.goal_command import (
+    add_inference_options,
+    leading_goals,
+    plan_and_infer,
+    read_frames_csv,
+    settling_line,
+)
 
-METHODS = ("enumerate", "importance", "smc")
 MAX_REACH_M = 2.0
 """Observed hand positions farther than this (in any coordinate) from the hand's start are not a
 reach of this scene."""
@@ -32,10 +36,7 @@ def register(subparsers) -> None:
                    help="observed hand positions instead of a simulated reach: header x,y,z, one row per "
                         "frame, metres, in the scene's frame; empty or NaN cells where the hand was lost; "
                         "fewer rows than the scene's frames are the reach so far")
-    p.add_argument("--method", choices=METHODS, default="enumerate",
-                   help="inference method: exact enumeration (default), importance sampling or SMC")
-    p.add_argument("--particles", type=int, default=20000, metavar="N",
-                   help="particles for --method importance or smc (default 20000)")
+    add_inference_options(p)
     p.set_defaults(func=run)
 
 
@@ -51,90 +52,25 @@ def parse_target(text: str) -> tuple[int, int]:
     return row, col
 
 
-def read_observations(path: str, frames: int):
-    """Read the CSV of observed hand positions: (n, 3) float array, NaN where lost."""
-    import csv
+def _summary(scene, result, n_seen):
+    from .scene import report_number, target_row_col
 
-    import numpy as np
-
-    try:
-        with open(path, newline="", encoding="utf-8-sig") as f:
-            rows = list(csv.reader(f))
-    except FileNotFoundError:
-        raise CliError(f"--observations: no such file {path}") from None
-    except (OSError, UnicodeDecodeError) as e:
-        raise CliError(f"--observations: cannot read {path}: {e}") from None
-    rows = [r for r in rows if r]
-    if not rows:
-        raise CliError(f"--observations {path}: empty file (expected a header x,y,z)")
-    header = [c.strip().lower() for c in rows[0]]
-    if header != ["x", "y", "z"]:
-        raise CliError(f"--observations {path}: the header must be x,y,z, got {','.join(rows[0])}")
-    body = rows[1:]
-    if len(body) > frames:
-        raise CliError(f"--observations {path}: {len(body)} rows, more than the scene's {frames} frames")
-    out = np.full((len(body), 3), np.nan)
-    for i, r in enumerate(body):
-        if len(r) != 3:
-            raise CliError(f"--observations {path}: row {i + 2} has {len(r)} cells, expected 3")
-        for j, cell in enumerate(r):
-            cell = cell.strip()
-            if cell == "" or cell.lower() == "nan":
-                continue
-            try:
-                v = float(cell)
-            except ValueError:
-                raise CliError(f"--observations {path}: row {i + 2}: {cell!r} is not a number") from None
-            if not math.isfinite(v):
-                raise CliError(f"--observations {path}: row {i + 2}: {cell!r} is not finite")
-            out[i, j] = v
-    if not np.isfinite(out).all(-1).any():
-        raise CliError(f"--observations {path}: no usable frame (every row has an empty or NaN cell)")
-    return out
-
-
-def _summary(scene, probs, true_target, timing, n_seen):
-    from .model import report_number, settling_frame, target_row_col
-
-    lines = []
+    probs, target, timing = result["probs"], result["goal"], result["timing"]
     n = len(probs)
-    if true_target is not None:
-        r, c = target_row_col(true_target)
-        lines.append(f"true target: {true_target} (row {r}, col {c}; "
-                     f"the report's number {report_number(true_target)})")
-        settle = settling_frame(probs, true_target)
-        lines.append(f"settles on the true target from frame {settle} of {n}" if settle < n
-                     else "the MAP target at the last frame is not the true one "
-                          f"(P(true) = {probs[-1, true_target]:.3f})")
+    if target is not None:
+        r, c = target_row_col(target)
+        lines = [f"true target: {target} (row {r}, col {c}; the report's number {report_number(target)})",
+                 settling_line(probs, target, "target")]
     else:
-        lines.append(f"observed frames: {n} ({n_seen} seen) of the scene's {scene.frames}")
+        lines = [f"observed frames: {n} ({n_seen} seen) of the scene's {scene.frames}"]
     marks = sorted({f for f in (0, n // 8, n // 4, n // 2, 3 * n // 4, n - 1) if 0 <= f < n})
-    lines.append("leading targets (index: probability):")
-    for f in marks:
-        top = probs[f].argsort()[::-1][:3]
-        lines.append(f"  frame {f:3d}: " + "  ".join(f"{k:2d}: {probs[f, k]:.3f}" for k in top))
+    lines += leading_goals(probs, marks, "targets")
     lines.append(f"time: plan 16 targets {timing['plan']:.3f} s, infer {timing['infer']:.3f} s")
     return "\n".join(lines)
 
 
-def _infer(reaching, scene, observed, args):
-    """(n, 16) P(target | frames 0..t) by the chosen method, all on the same Pyro model."""
-    if args.method == "enumerate":
-        return reaching.infer_enumerate(scene, observed)
-    from ppl_ige.inference import importance, smc
-
-    if args.method == "importance":
-        post = importance(reaching.reaching_model, scene, observed, num_samples=args.particles,
-                          seed=args.seed, max_plate_nesting=0)
-    else:
-        post = smc(reaching.reaching_model, scene, observed, num_particles=args.particles,
-                   seed=args.seed, rejuvenate=True, max_plate_nesting=0)
-    return post.step_probs("goal")
-
-
 def run(args) -> int:
     import os
-    import time
 
     if args.plot and not os.environ.get("DISPLAY"):
         os.environ.setdefault("MUJOCO_GL", "osmesa")      # offscreen rendering, read when mujoco is imported
@@ -142,13 +78,11 @@ def run(args) -> int:
     import numpy as np
     import torch
 
-    import ppl_ige as ige
-
-    from ..cli import print_json
-    from . import model as reaching
+    from ..cli import print_json, save_figure
+    from .scene import N_TARGETS, ReachingScene, target_index
 
     try:
-        scene = reaching.ReachingScene.load(args.scene) if args.scene else reaching.ReachingScene.default()
+        scene = ReachingScene.load(args.scene) if args.scene else ReachingScene.default()
     except ValueError as e:
         raise CliError(f"--scene: {e}") from None
     if args.target is not None and args.observations is not None:
@@ -156,8 +90,10 @@ def run(args) -> int:
                        "(an observed reach has no known target)")
     if args.particles < 20:
         raise CliError(f"--particles must be at least 20, got {args.particles}")
-    target = reaching.target_index(*parse_target(args.target)) if args.target is not None else None
-    observed = read_observations(args.observations, scene.frames) if args.observations else None
+    target = target_index(*parse_target(args.target)) if args.target is not None else None
+    observed = None
+    if args.observations:
+        observed = read_frames_csv(args.observations, ("x", "y", "z"), scene.frames)
     if observed is not None and tuple(scene.sites) != ("hand",):
         raise CliError(f"--observations holds the hand's x,y,z; this scene tracks {list(scene.sites)}")
     if observed is not None:
@@ -172,31 +108,17 @@ def run(args) -> int:
     except ValueError as e:
         raise CliError(f"--scene: {e}") from None
     torch.broadcast_shapes((1,), (1,))    # torch imports sympy on first use: an import, not inference
-    with ige.handlers.cache():
-        t0 = time.perf_counter()
-        plans = reaching.plan_all_targets(scene)
-        t_plan = time.perf_counter() - t0
-        if observed is None:
-            if target is None:
-                target = int(np.random.default_rng(args.seed).integers(reaching.N_TARGETS))
-            observed = reaching.synthetic_reach(scene, target, args.seed, plans=plans)
-        t0 = time.perf_counter()
-        probs = _infer(reaching, scene, observed, args).numpy()
-        t_infer = time.perf_counter() - t0
-    timing = {"plan": t_plan, "infer": t_infer}
+    if observed is None and target is None:
+        target = int(np.random.default_rng(args.seed).integers(N_TARGETS))
+    result = plan_and_infer(scene, observed, target, args.seed, args.method, args.particles)
+    probs, timing, observed = result["probs"], result["timing"], result["observed"]
     n_seen = int(np.isfinite(observed).all(-1).sum())
 
     if args.plot:
-        import matplotlib
-
-        matplotlib.use("Agg")
         from .plots import plot_summary
 
-        final = np.asarray(plans[target].states)[-1, : scene.body.nq] if target is not None else None
-        try:
-            plot_summary(scene, probs, target, final_qpos=final, path=args.plot)
-        except OSError as e:
-            raise CliError(f"--plot: cannot write {args.plot}: {e}") from None
+        final = None if target is None else np.asarray(result["plans"][target].states)[-1, : scene.body.nq]
+        save_figure(plot_summary, args.plot, scene, probs, target, final_qpos=final)
 
     if args.json:
         print_json({
@@ -206,11 +128,11 @@ def run(args) -> int:
             "frames": int(scene.frames),
             "observed_frames": int(len(probs)),
             "true_target": target,
-            "posterior": [[float(p) for p in row / row.sum()] for row in probs.astype(np.float64)],
+            "posterior": [[float(p) for p in row] for row in probs],
             "timing_s": timing,
         })
     else:
-        print(_summary(scene, probs, target, timing, n_seen))
+        print(_summary(scene, result, n_seen))
         if args.plot:
             print(f"figure: {args.plot}")
     return 0

@@ -1,6 +1,6 @@
 """Reaching with goals that enumeration cannot list, and a continuous nuisance latent.
 
-Two variants of :func:`ppl_ige.models.reaching.reaching_model`, inverted by
+Two small programs over the goal-inference kit (:mod:`ppl_ige.goals`), inverted by
 ``ppl_ige.inference.importance`` and ``ppl_ige.inference.smc``:
 
 * :func:`reaching_continuous_model`: the target is any point of the table's rectangle
@@ -12,7 +12,8 @@ Two variants of :func:`ppl_ige.models.reaching.reaching_model`, inverted by
   The 16 plans are made once; each particle's EKF uses its own sensor covariance
   (:class:`ScaledSensor`).
 
-Both observe one site per frame (DESIGN.md's sequential protocol), like the discrete model.
+Both observe one site per frame with :func:`ppl_ige.goals.observe_trajectory`, like
+:func:`ppl_ige.goals.goal_model` (docs/architecture.md, "Sequential models").
 """
 
 from __future__ import annotations
@@ -21,15 +22,14 @@ import numpy as np
 import pyro
 import pyro.distributions as dist
 import torch
-from pyro import poutine
 
 import ppl_ige as ige
-from ppl_ige.distributions import TrajectoryLikelihood
+from ppl_ige.goals import observe_rollouts, observe_trajectory, plan_all_goals
 from ppl_ige.planning.ilqg import Plan
 from ppl_ige.planning.plan_bank import PlanBank
 from ppl_ige.planning.tasks import ReachTask
 
-from .model import ReachingScene, plan_all_targets
+from .scene import ReachingScene
 
 __all__ = [
     "table_rectangle",
@@ -70,10 +70,8 @@ def reaching_continuous_model(scene: ReachingScene, observed, bank: PlanBank):
     lo, hi, height = table_rectangle(scene)
     xy = pyro.sample("target", dist.Uniform(lo, hi).to_event(1))
     plan = ige.plan(scene.body, ReachTask(scene.sites[0], _points(xy, height)), planner=bank)
-    track = TrajectoryLikelihood(plan, scene.sensor, scene.motion_noise, frames=scene.frames)
-    for t, frame in enumerate(track.steps(observed)):
-        with poutine.mask(mask=frame.seen):
-            pyro.sample(f"hand_{t}", frame.predictive, obs=frame.y)
+    observe_trajectory(plan, scene.sensor, scene.motion_noise, observed, name=scene.observation_name,
+                       frames=scene.frames)
 
 
 class ScaledSensor:
@@ -110,27 +108,20 @@ def reaching_noise_model(scene: ReachingScene, observed, plans: Plan | None = No
 
     The sensor's std is ``noise_scale`` x ``scene.observation_noise``, with
     ``noise_scale ~ LogNormal(*prior)``. :param plans: the 16 targets' plans (default:
-    ``plan_all_targets(scene)``, memoized under ``ige.handlers.cache()``).
+    ``plan_all_goals(scene)``, memoized under ``ige.handlers.cache()``).
     """
-    goal = pyro.sample("goal", dist.Categorical(logits=scene.goal_prior_tensor.log()))
+    goal = pyro.sample(scene.goal_name, scene.goal_distribution())
     scale = pyro.sample("noise_scale", dist.LogNormal(torch.tensor(prior[0], dtype=torch.float64), prior[1]))
-    plan = (plan_all_targets(scene) if plans is None else plans)[np.asarray(goal)]
+    plan = (plan_all_goals(scene) if plans is None else plans)[np.asarray(goal)]
     sensor = ScaledSensor(scene.sensor, scale.expand(goal.shape) if scale.shape != goal.shape else scale)
-    track = TrajectoryLikelihood(plan, sensor, scene.motion_noise, frames=scene.frames)
-    for t, frame in enumerate(track.steps(observed)):
-        with poutine.mask(mask=frame.seen):
-            pyro.sample(f"hand_{t}", frame.predictive, obs=frame.y)
+    observe_trajectory(plan, sensor, scene.motion_noise, observed, name=scene.observation_name,
+                       frames=scene.frames)
 
 
 def synthetic_reach_to(scene: ReachingScene, point, seed: int, bank: PlanBank, noise_scale: float = 1.0):
     """A noisy reach to any table point (x, y): the plan rolled out with noisy controls, seen with
     ``noise_scale`` x the scene's observation noise. Returns (frames, 3)."""
     _, _, height = table_rectangle(scene)
-    rng = np.random.default_rng(seed)
     plan = ige.plan(scene.body, ReachTask(scene.sites[0], _points(torch.as_tensor(point)[None], height)),
                     planner=bank)[0]
-    X = ige.simulate(scene.body, plan, control_noise=scene.control_noise, seed=int(rng.integers(2**31)))
-    X = np.asarray(X)
-    X = X.reshape(-1, X.shape[-1])[: scene.frames]
-    hand = scene.sensor.observe(torch.as_tensor(X)).numpy()
-    return hand + noise_scale * scene.observation_noise * rng.standard_normal(hand.shape)
+    return observe_rollouts(scene, plan, seed, noise_scale=noise_scale)

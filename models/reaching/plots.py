@@ -11,7 +11,7 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 
-from .model import N_COLS, N_ROWS, N_TARGETS, target_row_col
+from .scene import N_COLS, N_ROWS, N_TARGETS, target_row_col
 
 __all__ = [
     "target_colors",

@@ -1,14 +1,9 @@
 """Distributions over behaviour: trajectory likelihoods (an EKF over a plan)."""
 
-from .trajectory import (
-    Frame,
-    LinearSensor,
-    MotionNoise,
-    Sensor,
-    TrajectoryFilter,
-    TrajectoryLikelihood,
-    as_observations,
-)
+from .filter import TrajectoryFilter
+from .precompute import Precomputation, precomputation_key, precompute
+from .sensors import LinearSensor, MotionNoise, Sensor, as_observations
+from .trajectory import Frame, TrajectoryLikelihood
 
 __all__ = [
     "Frame",
@@ -18,4 +13,7 @@ __all__ = [
     "TrajectoryFilter",
     "TrajectoryLikelihood",
     "as_observations",
+    "Precomputation",
+    "precompute",
+    "precomputation_key",
 ]

@@ -1,8 +1,9 @@
 """Stable fingerprints of a primitive call, used as cache keys.
 
 A key names the implementation that ran and every argument it ran on, so that a plan
-computed under one model is never served to a lesioned one (DESIGN.md, "Everything else
-is a handler").
+computed under one model is never served to a lesioned one (docs/architecture.md,
+Handlers). Arrays are hashed in place (no copy) with SHA-256, which CPUs accelerate: a
+key over a 16-goal plan's arrays (4.6 MB) costs a few milliseconds.
 """
 
 from __future__ import annotations
@@ -22,22 +23,25 @@ def fingerprint(obj) -> str:
     functions and classes by their qualified name. Anything else must be a plain Python
     value (numbers, strings, tuples, lists, dicts), else ``TypeError``.
     """
-    h = hashlib.blake2b(digest_size=16)
+    h = hashlib.sha256()
     _feed(h, obj)
-    return h.hexdigest()
+    return h.hexdigest()[:32]
+
+
+def _feed_array(h, kind: str, a: np.ndarray) -> None:
+    a = np.ascontiguousarray(a)
+    h.update(f"{kind}:{a.dtype}:{tuple(a.shape)}:".encode())
+    h.update(a.reshape(-1).view(np.uint8) if a.dtype != object else a.tobytes())
 
 
 def _feed(h, obj) -> None:
     if obj is None or isinstance(obj, (bool, int, float, complex, str, bytes)):
         h.update(f"{type(obj).__name__}:{obj!r};".encode())
     elif isinstance(obj, torch.Tensor):
-        t = obj.detach().cpu().contiguous()
-        h.update(f"tensor:{t.dtype}:{tuple(t.shape)}:".encode())
-        h.update(t.numpy().tobytes() if t.dtype != torch.bfloat16 else t.float().numpy().tobytes())
+        t = obj.detach().cpu()
+        _feed_array(h, f"tensor[{t.dtype}]", (t.float() if t.dtype == torch.bfloat16 else t).numpy())
     elif isinstance(obj, np.ndarray):
-        a = np.ascontiguousarray(obj)
-        h.update(f"ndarray:{a.dtype}:{a.shape}:".encode())
-        h.update(a.tobytes())
+        _feed_array(h, "ndarray", obj)
     elif isinstance(obj, np.generic):
         _feed(h, obj.item())
     elif hasattr(obj, "cache_key") and callable(obj.cache_key):

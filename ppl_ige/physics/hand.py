@@ -1,8 +1,8 @@
 """A three-fingered MuJoCo hand around a cylinder on a vertical hinge, and its body.
 
-The scene of the report's dexterous-manipulation thrust (Kumar, Todorov & Levine 2016,
-"Optimal control with learned local models: application to dexterous manipulation"),
-built with ``mujoco.MjSpec``:
+The scene of the dexterous-manipulation skills of Kumar, Todorov & Levine (2016, "Optimal
+control with learned local models: application to dexterous manipulation"), hand skills
+learned from tens of trials, built with ``mujoco.MjSpec``:
 
 * a cylinder standing on a vertical hinge (its only degree of freedom is its angle about
   its own axis), with a little damping;
@@ -13,6 +13,9 @@ built with ``mujoco.MjSpec``:
 All joints are hinges, so the state is ``x = [qpos, qvel]`` (``nx = 2 * (1 + 2 n)``), with
 the cylinder's angle first, and the control is the fingers' servo targets (``nu = 2 n``).
 Rolling a fingertip along the cylinder turns it by (tip travel) / (radius).
+
+:class:`ManipulationBody` is the compiled scene as a :class:`ppl_ige.physics.Body`; the
+manipulation model (its skills' tasks, sensor and observer) is ``ppl_ige.models.manipulation``.
 """
 
 from __future__ import annotations
@@ -32,9 +35,21 @@ __all__ = ["HandScene", "build_hand", "ManipulationBody"]
 class HandScene:
     """The scene description: sizes in metres, masses in kg, gains in N m / rad.
 
-    ``rest`` is the fingers' rest posture (proximal, distal angle, rad), the same for
-    every finger; the finger bases sit at the radius that puts the tip on the cylinder's
-    side in that posture, ``press`` metres further in (so the servos hold a light grip).
+    :param n_fingers: fingers around the cylinder (>= 2).
+    :param cylinder_radius: and ``cylinder_half_height``, ``cylinder_mass``: the object.
+    :param cylinder_damping: and ``cylinder_armature``: of the cylinder's hinge.
+    :param proximal_length: and ``distal_length``: the phalanges' lengths.
+    :param tip_radius: the fingertip spheres' radius.
+    :param link_radius: and ``link_mass``: each phalanx's capsule.
+    :param kp: the position servos' gain.
+    :param joint_damping: and ``joint_armature``: of the finger hinges.
+    :param friction: the sliding friction of the tips and the cylinder.
+    :param rest: the fingers' rest posture (proximal, distal angle, rad), the same for every
+        finger; the finger bases sit at the radius that puts the tip on the cylinder's side
+        in that posture, ``press`` metres further in (so the servos hold a light grip).
+    :param press: see ``rest``.
+    :param joint_range: ((lo, hi) proximal, (lo, hi) distal) joint and servo-target limits (rad).
+    :param timestep: seconds per ``mj_step`` (one control step).
     """
 
     n_fingers: int = 3
@@ -65,7 +80,10 @@ class HandScene:
                 raise ValueError(f"HandScene: {name} must be positive, got {getattr(self, name)}")
 
     def tip_in_finger_frame(self, q1: float, q2: float) -> np.ndarray:
-        """The fingertip's (x, y) in its finger's base frame (x points at the cylinder)."""
+        """The fingertip's (x, y) (2,) in its finger's base frame (x points at the cylinder).
+
+        :param q1: and ``q2``: the proximal and distal angles (rad).
+        """
         l1, l2 = self.proximal_length, self.distal_length
         return np.array([l1 * np.cos(q1) + l2 * np.cos(q1 + q2), l1 * np.sin(q1) + l2 * np.sin(q1 + q2)])
 
@@ -77,7 +95,14 @@ class HandScene:
 
 
 def _add_finger_link(body, joint: str, length: float, joint_range, scene) -> None:
-    """A finger phalanx on ``body``: a hinge about z and a capsule of ``length`` along x."""
+    """Add a finger phalanx to ``body``: a hinge about z and a capsule of ``length`` along x.
+
+    :param body: the ``mujoco.MjsBody`` to add to.
+    :param joint: the hinge's name.
+    :param length: the capsule's length (m).
+    :param joint_range: (lo, hi) the hinge's range (rad).
+    :param scene: the :class:`HandScene` (radii, masses, damping).
+    """
     body.add_joint(
         name=joint,
         type=mujoco.mjtJoint.mjJNT_HINGE,
@@ -98,7 +123,11 @@ def _add_finger_link(body, joint: str, length: float, joint_range, scene) -> Non
 
 
 def build_hand(scene: HandScene = HandScene()) -> mujoco.MjModel:
-    """Compile the hand-and-cylinder model of ``scene`` with ``mujoco.MjSpec``."""
+    """Compile the hand-and-cylinder model of ``scene`` with ``mujoco.MjSpec``.
+
+    :param scene: the scene description.
+    :returns: the compiled ``mujoco.MjModel`` (model name ``"twirl_hand"``).
+    """
     spec = mujoco.MjSpec()
     spec.modelname = "twirl_hand"
     spec.compiler.degree = False
@@ -189,6 +218,11 @@ class ManipulationBody(Body):
     state: fingers in the rest posture settled on the cylinder (``settle_steps`` steps),
     everything at rest and the cylinder's angle reset to 0. Tracked sites: the fingertips
     ``finger{i}_tip`` and ``cylinder_mark`` on the cylinder's rim (its angle made visible).
+
+    :param scene: the scene to build.
+    :param horizon: the default planning horizon T in control steps (plans span T+1 frames).
+    :param settle_steps: ``mj_step`` calls that settle the fingers on the cylinder for ``start``.
+    :param planner: the default planner (see :class:`ppl_ige.physics.Body`).
     """
 
     def __init__(
@@ -217,6 +251,7 @@ class ManipulationBody(Body):
         self.u_rest = u_rest
 
     def cache_key(self):
+        """The body's key for ``ige.handlers.cache``: the scene and the base body's key."""
         return ("ManipulationBody", dataclasses.astuple(self.scene), super().cache_key())
 
     @property
@@ -225,7 +260,13 @@ class ManipulationBody(Body):
         return self.model.actuator_ctrlrange.copy()
 
     def rollout_policy(self, x0, policy, T: int):
-        """Closed-loop states (T+1, nx) and applied controls (T, nu) under ``policy(t, x) -> u``."""
+        """One closed-loop rollout, stepping ``mj_step`` with clamped controls.
+
+        :param x0: (nx,) the start state.
+        :param policy: ``policy(t, x) -> u`` (nu,).
+        :param T: the number of control steps.
+        :returns: states (T+1, nx) and the applied controls (T, nu).
+        """
         d = mujoco.MjData(self.model)
         self._set(d, np.asarray(x0, float))
         xs = np.empty((T + 1, self.nx))

@@ -29,7 +29,7 @@ import numpy as np
 import torch
 
 __all__ = ["ACTIONS", "MOVES", "STAY", "GridMap", "MarkovGame", "PlayerTask", "PlayerPolicy",
-           "value_iteration", "soft_policy", "parse_grid"]
+           "mdp_value_iteration", "soft_policy", "parse_grid", "reject_options"]
 
 ACTIONS = ("N", "S", "E", "W", "stay")
 """Each player's actions, in index order."""
@@ -55,11 +55,15 @@ class GridMap:
 
 
 def parse_grid(text: str) -> GridMap:
-    """Parse an ASCII map (as in the issue): one character every two columns, rows from the top.
+    """Parse an ASCII map: one character every two columns, rows from the top.
 
     ``b`` / ``y`` are the blue / yellow players' starts, ``B`` / ``Y`` a blue / yellow goal,
-    ``.`` an open cell, a blank no cell. A player may start on a goal: write its start with
-    ``starts=`` of :class:`MarkovGame` instead (game C).
+    ``.`` an open cell, a blank no cell. A player may start on a goal: build the
+    :class:`GridMap` with its ``starts`` instead (game C of Kleiman-Weiner et al. 2016, Fig. 3).
+
+    :param text: the map, one line per row (blank lines ignored, common indent removed).
+    :returns: the :class:`GridMap`.
+    :raises ValueError: on an empty map, a character at an odd column or an unknown character.
     """
     lines = [ln for ln in text.splitlines() if ln.strip()]
     if not lines:
@@ -96,11 +100,12 @@ class MarkovGame:
     :param goal_reward: reward for entering one's own goal.
     :param name: a label.
 
-    Attributes (built in ``__post_init__``):
-    ``n_cells``; ``n_states`` = n_cells * (n_cells - 1) + 1; ``terminal`` (the last index);
-    ``state_cells`` (S-1, 2) the cells of each non-terminal state; ``neighbour`` (n_cells, 5)
-    the cell each action leads to (itself when blocked); ``transition`` (S, 25, S) float64;
-    ``reward`` (S, 25, 2) float64 expected reward of each player.
+    The attributes built in ``__post_init__``: ``n_cells``; ``n_states`` S =
+    n_cells * (n_cells - 1) + 1; ``terminal`` (the last state index); ``state_cells``
+    (S-1, 2) the cells of each non-terminal state; ``neighbour`` (n_cells, 5) the cell each
+    action leads to (itself when blocked); ``is_goal`` (2, n_cells); ``transition``
+    (S, 25, S) float64 ``P(s' | s, a0 * 5 + a1)``; ``reward`` (S, 25, 2) float64 the expected
+    reward of each player.
     """
 
     grid: GridMap
@@ -138,26 +143,41 @@ class MarkovGame:
         self.transition, self.reward = self._build()
 
     def cache_key(self):
+        """What makes two games the same for ``ige.handlers.cache``: the map and the rules.
+
+        :returns: a tuple of the map's cells, goals and starts and the rule parameters.
+        """
         return ("MarkovGame", self.grid.cells, self.grid.goals, self.grid.starts, self.gamma, self.max_moves,
                 self.move_cost, self.goal_reward)
 
     @property
     def start_state(self) -> int:
+        """The joint state of the two players on their start cells."""
         return self.state_index(*self.grid.starts)
 
     def state_index(self, cell0: int, cell1: int) -> int:
-        """The joint state of blue on ``cell0`` and yellow on ``cell1``."""
+        """The joint state of blue on ``cell0`` and yellow on ``cell1``.
+
+        :param cell0: blue's cell index.
+        :param cell1: yellow's cell index.
+        :returns: the state index, in [0, S - 1).
+        :raises ValueError: when the two cells are the same.
+        """
         s = int(self._state_of[cell0, cell1])
         if s < 0:
             raise ValueError(f"MarkovGame: players cannot share cell {cell0}")
         return s
 
     def outcomes(self, cell0, cell1, a0, a1):
-        """Resolve simultaneous moves, vectorized over broadcast arrays of cells and actions.
+        """Resolve simultaneous moves by the rules above, vectorized over broadcast arrays.
 
-        Returns ``(ends, prob)``: ``ends`` (..., 2 outcomes, 2 players) final cells and
-        ``prob`` (..., 2) their probabilities (outcome 1 is a contest's other winner; it
-        has probability 0 when there is no contest).
+        :param cell0: blue's cells, any shape (...).
+        :param cell1: yellow's cells, broadcastable with ``cell0``.
+        :param a0: blue's actions (indices into ``ACTIONS``), broadcastable.
+        :param a1: yellow's actions, broadcastable.
+        :returns: ``(ends, prob)``: ``ends`` (..., 2 outcomes, 2 players) the final cells and
+            ``prob`` (..., 2) their probabilities (outcome 1 is a contest's other winner; it
+            has probability 0 when there is no contest).
         """
         p = np.broadcast_arrays(np.asarray(cell0), np.asarray(cell1))
         a = np.broadcast_arrays(np.asarray(a0), np.asarray(a1))
@@ -201,8 +221,9 @@ class MarkovGame:
     def solo_transition(self, player: int):
         """The game of ``player`` alone on the map (level 0's model of the world).
 
-        Returns ``(P, R)``: (n_cells + 1, 5, n_cells + 1) transitions over its own cell (the
-        last index absorbing: its goal was entered) and (n_cells + 1, 5) rewards.
+        :param player: 0 (blue) or 1 (yellow).
+        :returns: ``(P, R)``: (n_cells + 1, 5, n_cells + 1) transitions over its own cell (the
+            last index absorbing: its goal was entered) and (n_cells + 1, 5) rewards.
         """
         n = self.n_cells
         P = np.zeros((n + 1, N_ACTIONS, n + 1))
@@ -216,7 +237,15 @@ class MarkovGame:
         return torch.from_numpy(P), torch.from_numpy(R)
 
     def sample_step(self, state: int, a0: int, a1: int, rng: np.random.Generator):
-        """One joint move from ``state``: returns ``(next_state, rewards (2,))``."""
+        """One joint move from ``state``, a contest's winner drawn from ``rng``.
+
+        :param state: the joint state before the move (not ``terminal``).
+        :param a0: blue's action.
+        :param a1: yellow's action.
+        :param rng: the random generator.
+        :returns: ``(next_state, rewards, entered)``: the next joint state, (2,) each player's
+            reward and (2,) bool whether each entered its goal.
+        """
         cells = self.state_cells[state]
         ends, prob = self.outcomes(cells[0], cells[1], a0, a1)
         k = 0 if prob[1] == 0 or rng.random() < prob[0] else 1
@@ -227,26 +256,35 @@ class MarkovGame:
         return nxt, rewards, entered
 
     def joint_index(self, a0, a1):
+        """The joint action ``a0 * 5 + a1`` of blue's ``a0`` and yellow's ``a1`` (arrays broadcast)."""
         return a0 * N_ACTIONS + a1
 
 
-def value_iteration(P: torch.Tensor, R: torch.Tensor, gamma: float, tol: float = 1e-9,
-                    max_iter: int = 5000) -> torch.Tensor:
-    """Optimal action values of a finite discounted MDP by value iteration.
+def mdp_value_iteration(transitions: torch.Tensor, rewards: torch.Tensor, *, discount: float,
+                        tol: float = 1e-9, max_iterations: int = 5000) -> torch.Tensor:
+    """Optimal action values of a finite discounted MDP by value iteration (Bellman 1957).
 
-    ``Q(s, a) = R(s, a) + gamma * sum_s' P(s, a, s') max_a' Q(s', a')``, iterated from 0
-    until the largest change is below ``tol``. ``P`` (..., S, A, S), ``R`` (..., S, A);
-    returns Q (..., S, A). Leading dimensions are independent MDPs (e.g. a grid of weights).
+    ``Q(s, a) = R(s, a) + discount * sum_s' P(s, a, s') max_a' Q(s', a')``, iterated from
+    ``Q = 0`` until the largest change is below ``tol`` (or for ``max_iterations`` sweeps).
+    Leading dimensions are independent MDPs (e.g. a grid of weights); one ``transitions``
+    of shape (S, A, S') is shared by every leading index of ``rewards``.
+
+    :param transitions: (..., S, A, S') ``P(s' | s, a)``.
+    :param rewards: (..., S, A) expected reward of action ``a`` in state ``s``.
+    :param discount: gamma in [0, 1).
+    :param tol: stop when ``max |Q_new - Q| < tol``.
+    :param max_iterations: the most sweeps.
+    :returns: Q, shape (..., S, A) (broadcast leading dimensions; the action axis last).
     """
-    S, A = R.shape[-2:]
-    batch = torch.broadcast_shapes(P.shape[:-3], R.shape[:-2])
-    shared = P.dim() == 3                                                     # one P for every R
-    flat_P = P.reshape(P.shape[:-3] + (S * A, S)).transpose(-1, -2)          # (..., S, S*A)
-    Q = torch.zeros(batch + (S, A), dtype=R.dtype)
-    for _ in range(max_iter):
+    S, A = rewards.shape[-2:]
+    batch = torch.broadcast_shapes(transitions.shape[:-3], rewards.shape[:-2])
+    shared = transitions.dim() == 3                                           # one P for every R
+    flat_P = transitions.reshape(transitions.shape[:-3] + (S * A, S)).transpose(-1, -2)   # (..., S', S*A)
+    Q = torch.zeros(batch + (S, A), dtype=rewards.dtype)
+    for _ in range(max_iterations):
         V = Q.amax(-1)
         EV = V.reshape(-1, S) @ flat_P if shared else (V.unsqueeze(-2) @ flat_P)
-        Q_new = R + gamma * EV.reshape(batch + (S, A))
+        Q_new = rewards + discount * EV.reshape(batch + (S, A))
         if (Q_new - Q).abs().max() < tol:
             return Q_new
         Q = Q_new
@@ -254,19 +292,36 @@ def value_iteration(P: torch.Tensor, R: torch.Tensor, gamma: float, tol: float =
 
 
 def soft_policy(Q: torch.Tensor, beta: float) -> torch.Tensor:
-    """Boltzmann policy ``pi(a | s) = exp(beta Q(s, a)) / sum_a' exp(beta Q(s, a'))`` over the last axis."""
+    """Boltzmann policy ``pi(a | s) = exp(beta Q(s, a)) / sum_a' exp(beta Q(s, a'))``.
+
+    :param Q: (..., A) action values (the action axis last).
+    :param beta: the inverse temperature (0: uniform).
+    :returns: (..., A) probabilities.
+    """
     return torch.softmax(beta * Q, -1)
 
 
 @dataclass(frozen=True)
 class PlayerTask:
-    """The task handed to a game planner: act as ``player`` (0 = blue, 1 = yellow)."""
+    """The task handed to a game planner: act as ``player`` (a :class:`ppl_ige.protocols.Task`).
+
+    :param player: 0 (blue) or 1 (yellow).
+    """
 
     player: int
 
     def __post_init__(self):
         if self.player not in (0, 1):
             raise ValueError(f"PlayerTask: player must be 0 (blue) or 1 (yellow), got {self.player!r}")
+
+    @property
+    def batch_shape(self) -> tuple:
+        """One player per task: ``()``."""
+        return ()
+
+    def cache_key(self):
+        """What makes two tasks the same: the player."""
+        return ("PlayerTask", int(self.player))
 
 
 @dataclass(eq=False)
@@ -286,5 +341,24 @@ class PlayerPolicy:
     joint: torch.Tensor | None = None
 
     def at(self, state) -> torch.Tensor:
-        """The action distribution in joint state ``state``, shape (..., 5)."""
+        """The action distribution in joint state ``state``.
+
+        :param state: a joint state index.
+        :returns: (..., 5) over ``ACTIONS`` (the batch of ``probs``).
+        """
         return self.probs[..., state, :]
+
+
+def reject_options(planner, options: dict) -> None:
+    """Raise ``TypeError`` when a game planner is handed options it does not take.
+
+    The game planners follow the planner protocol ``planner(body, task, **options)``
+    (:class:`ppl_ige.protocols.Planner`); the joint and level-k planners take no options, so
+    a misspelt option fails loudly instead of being ignored.
+
+    :param planner: the planner called.
+    :param options: the keyword options it was called with.
+    :raises TypeError: when ``options`` is not empty.
+    """
+    if options:
+        raise TypeError(f"{type(planner).__name__} takes no options, got {', '.join(sorted(options))}")

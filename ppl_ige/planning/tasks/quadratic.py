@@ -14,9 +14,19 @@ class QuadraticTask:
     """A cost quadratic in ``z = [x; u]``: running ``l_t = 1/2 (z - z*)' W (z - z*)`` for
     ``t < T`` and final ``l_T = 1/2 (x - x*)' W_T (x - x*)``.
 
-    ``target`` (nx + nu,) is ``z*``, ``weights`` (nx + nu,) the diagonal of ``W`` and
-    ``final_weights`` (nx,) the diagonal of ``W_T``; ``horizon`` is ``T``. Being exactly
+    It follows the task protocol of :mod:`ppl_ige.planning.tasks` (``cost``, ``derivatives``,
+    ``error``, ``goal_points``, ``validate``, ``batch_shape`` ``()``: one goal), so iLQG plans
+    it, and adds :meth:`expansion`, the exact cost in absolute coordinates that
+    :class:`ppl_ige.planning.local_models.LearnedLocalModels` uses as is: being exactly
     quadratic, its expansion about any point is the cost itself (no approximation in LQG).
+
+    :param name: a label, part of the cache key.
+    :param nx: and ``nu``: the body's state and control dimensions.
+    :param horizon: T, in control steps.
+    :param target: (nx + nu,) ``z*``.
+    :param weights: (nx + nu,) the diagonal of ``W``.
+    :param final_weights: (nx,) the diagonal of ``W_T``.
+    :param goal: the goal the task stands for (e.g. ``(direction, angle)``), part of the cache key.
     """
 
     name: str
@@ -31,21 +41,31 @@ class QuadraticTask:
     gauss_newton = True
 
     def cache_key(self):
+        """The key for ``ige.handlers.cache``."""
         return (self.name, self.horizon, self.target, self.weights, self.final_weights, self.goal)
 
     @property
     def batch_shape(self) -> tuple:
+        """``()``: one goal."""
         return ()
 
     def validate(self, body) -> None:
-        """Raise ``ValueError`` unless the task's dimensions match ``body``'s."""
+        """Raise ``ValueError`` unless the task's dimensions match ``body``'s.
+
+        :param body: anything with ``nx`` and ``nu``.
+        """
         if (body.nx, body.nu) != (self.nx, self.nu):
             raise ValueError(
                 f"{self.name}: task is for nx={self.nx}, nu={self.nu}; body has nx={body.nx}, nu={body.nu}"
             )
 
     def costs(self, states, controls) -> np.ndarray:
-        """Per-step costs (..., T+1) of states (..., T+1, nx) and controls (..., T, nu)."""
+        """Per-step costs ``l_0 .. l_T``.
+
+        :param states: (..., T+1, nx) states.
+        :param controls: (..., T, nu) controls.
+        :returns: (..., T+1) costs, the last the final cost.
+        """
         states, controls = np.asarray(states, float), np.asarray(controls, float)
         z = np.concatenate([states[..., :-1, :], controls], axis=-1) - self.target
         running = 0.5 * np.einsum("...i,i,...i->...", z, self.weights, z)
@@ -54,15 +74,19 @@ class QuadraticTask:
         return np.concatenate([running, final[..., None]], axis=-1)
 
     def total_cost(self, states, controls) -> np.ndarray:
-        """Total cost (...,) of trajectories (..., T+1, nx), (..., T, nu)."""
+        """Total cost (...,) of trajectories: states (..., T+1, nx), controls (..., T, nu)."""
         return self.costs(states, controls).sum(-1)
 
     def cost(self, body, X, U, idx=None) -> np.ndarray:
-        """Total cost (N,) of X (N, T+1, nx), U (N, T, nu) (the iLQG task protocol)."""
+        """Total cost (N,) of X (N, T+1, nx), U (N, T, nu) (the task protocol; ``idx`` unused)."""
         return self.total_cost(X, U)
 
     def derivatives(self, body, X, U, idx=None):
-        """``(lx, lu, lxx, luu, lux)`` along X (N, T+1, nx), U (N, T, nu) (the iLQG task protocol)."""
+        """The cost's derivatives along X (N, T+1, nx), U (N, T, nu) (the task protocol).
+
+        :returns: ``(lx, lu, lxx, luu, lux)``, shapes (N, T+1, nx), (N, T, nu),
+            (N, T+1, nx, nx), (N, T, nu, nu), (N, T, nu, nx); index T is the final cost.
+        """
         X, U = np.asarray(X, float), np.asarray(U, float)
         N, T, nx, nu = U.shape[0], U.shape[1], self.nx, self.nu
         wx, wu = self.weights[:nx], self.weights[nx:]
@@ -78,11 +102,17 @@ class QuadraticTask:
         return lx, lu, lxx, luu, lux
 
     def error(self, body, xT, idx=None) -> np.ndarray:
-        """Weighted distance (N,) of final states xT (N, nx) from the goal on the final cost's coordinates."""
+        """Distance of final states from the goal over the positions the final cost weighs.
+
+        :param body: the body (its ``nq``).
+        :param xT: (N, nx) final states.
+        :returns: (N,) the Euclidean distance over the weighted ``qpos`` coordinates.
+        """
         e = (np.asarray(xT, float) - self.target[: self.nx]) * (self.final_weights > 0)
         return np.linalg.norm(e[..., : body.nq], axis=-1)
 
     def goal_points(self, idx) -> np.ndarray:
+        """(N, nx) the target state, once per index in ``idx``."""
         return np.tile(self.target[: self.nx], (len(np.atleast_1d(idx)), 1))
 
     def expansion(self):

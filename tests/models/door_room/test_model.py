@@ -3,21 +3,23 @@
 import torch
 
 import ppl_ige as ige
+from ppl_ige.goals import goal_model, synthetic_observations
 from ppl_ige.inference import enumerate as enumerate_posterior
 from ppl_ige.inference.importance import importance
 from ppl_ige.inference.smc import smc
-from ppl_ige.models.door_room import door_model, door_task, room_body, walk_to
+from ppl_ige.models.door_room import DoorRoom, door_task, room_body
 
 
 def test_door_inferred_alike_by_all_three_handlers():
-    body = room_body()
-    plans = ige.plan(body, door_task([0, 1]))
+    scene = DoorRoom(room_body())
+    plans = ige.plan(scene.body, door_task([0, 1]))
     assert (plans.final_error < 0.01).all()
-    y = walk_to(body, 0, seed=2)
+    y = synthetic_observations(scene, 0, seed=2)
     with ige.handlers.cache():
-        exact = enumerate_posterior(door_model, body, y, max_plate_nesting=0)
-        posts = [importance(door_model, body, y, num_samples=20_000, seed=0, max_plate_nesting=0),
-                 smc(door_model, body, y, num_particles=20_000, seed=0, rejuvenate=True, max_plate_nesting=0)]
+        exact = enumerate_posterior(goal_model, scene, y, max_plate_nesting=0)
+        posts = [importance(goal_model, scene, y, num_samples=20_000, seed=0, max_plate_nesting=0),
+                 smc(goal_model, scene, y, num_particles=20_000, seed=0, rejuvenate=True,
+                     max_plate_nesting=0)]
     assert float(exact.probs("door")[0]) > 0.99
     assert abs(float(exact.step_probs("door")[0, 0]) - 0.5) < 0.05, "the start says little about the door"
     for post in posts:

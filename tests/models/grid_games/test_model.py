@@ -1,4 +1,4 @@
-"""Joint intentions in grid games (models/grid_games.py; Kleiman-Weiner et al. 2016, issue 5)."""
+"""Joint intentions in grid games (models/grid_games; Kleiman-Weiner et al. 2016)."""
 
 import json
 import subprocess
@@ -19,20 +19,27 @@ N, S, E, W, STAY = range(5)
 SEEDS = range(6)
 
 
+@pytest.fixture(scope="module")
+def tables():
+    """Each game's policy tables at beta 4, k 1, built once for this module's tests."""
+    return {name: gg.PolicyTables(gg.make_game(name), 4.0, 1) for name in "ABCD"}
+
+
 def first_move(policy, game):
     return policy.probs[game.start_state]
 
 
-def cooperative_rounds(name, w=0.5, n=60, seed=0, intentions=(1, 1)):
-    game, tables = gg.make_game(name), gg.policy_tables(name, 4.0, 1)
+def cooperative_rounds(tables, name, w=0.5, n=60, seed=0, intentions=(1, 1)):
+    game, tab = tables[name].game, tables[name]
     rng = np.random.default_rng(seed)
-    coop = tables.cooperate(w)
-    return [gg.play_round(game, rng, coop, tables.compete, np.array(intentions), np.zeros(2))
+    coop = tab.cooperate(w)
+    return [gg.play_round(game, rng, coop, tab.compete, np.array(intentions), np.zeros(2))
             for _ in range(n)]
 
 
-def match_success(name, lesion=None, seeds=SEEDS, rounds=30):
-    return float(np.mean([gg.play_match(name, rounds, seed=s, lesion=lesion).joint_success for s in seeds]))
+def match_success(tables, name, lesion=None, seeds=SEEDS, rounds=30):
+    return float(np.mean([gg.play_match(name, rounds, seed=s, lesion=lesion, tables=tables[name]).joint_success
+                          for s in seeds]))
 
 
 # --- planning facts -----------------------------------------------------------------------------

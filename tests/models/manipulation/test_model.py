@@ -1,4 +1,4 @@
-"""The twirling hand (models/manipulation.py): physics, tasks, learning and goal inference."""
+"""The twirling hand (ppl_ige.physics.hand, models/manipulation): physics, tasks, learning, goals."""
 
 import io
 import json
@@ -11,6 +11,7 @@ import torch
 
 from ppl_ige.models import manipulation as M
 from ppl_ige.models.cli import main
+from ppl_ige.physics import Body
 from ppl_ige.planning.local_models import LearnedLocalModels
 
 
@@ -51,7 +52,7 @@ def test_the_fingers_turn_the_cylinder_both_ways(body):
     spec_free = M.build_hand(body.scene)
     spec_free.geom_contype[:] = 0
     spec_free.geom_conaffinity[:] = 0
-    free = M.Body(spec_free, start=body.start)
+    free = Body(spec_free, start=body.start)
     X = free.rollout(body.start, np.tile(body.u_rest + np.tile([-0.15, 0.0], body.scene.n_fingers), (40, 1)))
     assert abs(X[-1, 0]) < 1e-6
 
@@ -131,7 +132,7 @@ def test_goal_inference_reads_direction_and_angle_of_a_twirl(body):
         for true in (0, 3):
             plan = ige.plan(body, tasks[true], planner=planner)
             _, y = M.demonstrate(body, plan, sensor, seed=true)
-            post = M.infer_goal(body, tasks, planner, y, sensor)
+            post = M.infer_goal(body, tasks, planner, sensor, y)
             probs = post.probs("goal").numpy()
             assert probs.argmax() == true and probs[true] > 0.9
             assert post.step_probs("goal").shape == (31, len(candidates))

@@ -8,6 +8,7 @@ import pytest
 import torch
 
 import ppl_ige as ige
+from ppl_ige import goals as G
 from ppl_ige.models import parking
 from ppl_ige.models.cli import main as cli_main
 from ppl_ige.physics.car import CarDescription, build_car
@@ -20,7 +21,7 @@ def scene():
 
 @pytest.fixture(scope="module")
 def plans(scene):
-    return parking.plan_all_spots(scene)
+    return G.plan_all_goals(scene)
 
 
 @pytest.fixture(scope="module")
@@ -29,8 +30,8 @@ def drives(scene, plans):
     out = {}
     for spot in range(scene.n_spots):
         for seed in range(2):
-            y = parking.synthetic_drive(scene, spot, seed, plans=plans)
-            out[spot, seed] = y, parking.infer_online(scene, y, plans).numpy()
+            y = G.synthetic_observations(scene, spot, seed, plans=plans)
+            out[spot, seed] = y, G.online_posterior(scene, y, plans).numpy()
     return out
 
 
@@ -54,7 +55,7 @@ def test_car_is_a_kinematic_bicycle():
 
 
 def test_task_derivatives_match_finite_differences(scene):
-    body, task = scene.body, scene.park_task(torch.arange(scene.n_spots))
+    body, task = scene.body, scene.task(torch.arange(scene.n_spots))
     rng = np.random.default_rng(0)
     N, T = scene.n_spots, 5
     X = rng.normal(size=(N, T + 1, body.nx))
@@ -79,7 +80,7 @@ def test_task_derivatives_match_finite_differences(scene):
 def test_ilqg_parks_in_every_spot(scene, plans):
     xT = plans.states[:, -1]
     idx = np.arange(scene.n_spots)
-    task = scene.park_task(torch.arange(scene.n_spots))
+    task = scene.task(torch.arange(scene.n_spots))
     assert plans.converged.all()
     assert (task.error(scene.body, xT, idx) < 0.05).all()                # centre within 5 cm of the spot's
     assert (task.heading_error(xT, idx) < 0.06).all()                     # heading within 3.5 degrees
@@ -101,11 +102,11 @@ def test_posteriors_are_distributions_and_recover_the_spot(scene, drives):
 
 
 def test_early_frames_ambiguous_late_frames_resolved(scene, drives):
-    H = np.array([parking.entropy(p) for _, p in drives.values()])       # (drives, frames)
+    H = np.array([G.entropy(p) for _, p in drives.values()])       # (drives, frames)
     h_max = np.log(scene.n_spots)
     assert (H[:, 3] > 0.9 * h_max).all()                                  # frame 3: still nearly uniform
     assert (H[:, -1] < 0.05).all()                                        # last frame: resolved
-    settle = {k: parking.settling_frame(p, k[0]) for k, (_, p) in drives.items()}
+    settle = {k: G.settling_frame(p, k[0]) for k, (_, p) in drives.items()}
     near = np.mean([settle[k] for k in settle if k[0] in (0, 3)])
     far = np.mean([settle[k] for k in settle if k[0] in (2, 5)])
     # far spots resolve later: a drive fits them until it passes the near ones
@@ -115,7 +116,7 @@ def test_early_frames_ambiguous_late_frames_resolved(scene, drives):
 def test_enumeration_equals_the_fast_path_and_cache(scene, plans, drives):
     y, probs = drives[4, 0]
     with ige.handlers.cache():
-        enum = parking.infer_enumerate(scene, y[:40]).numpy()
+        enum = G.enumerated_posterior(scene, y[:40]).numpy()
     np.testing.assert_allclose(enum, probs[:40], atol=1e-8)
 
 
@@ -125,7 +126,7 @@ def test_scene_round_trip_and_bad_input(scene, tmp_path):
     again = parking.ParkingScene.load(path)
     assert again.to_dict() == scene.to_dict()
     with pytest.raises(ValueError, match="spot indices"):
-        scene.park_task(torch.tensor(scene.n_spots))
+        scene.task(torch.tensor(scene.n_spots))
     bad = scene.to_dict()
     bad["wheels"] = 3
     path.write_text(json.dumps(bad))

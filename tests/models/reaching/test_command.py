@@ -8,6 +8,7 @@ import sys
 import numpy as np
 import pytest
 
+from ppl_ige import goals as G
 from ppl_ige.models import reaching as R
 from ppl_ige.models.cli import main
 
@@ -46,7 +47,7 @@ def test_json_contract(capsys, scene_file):
 
 def test_observations_csv_prefix_with_lost_frames(capsys, scene_file, tmp_path):
     scene = R.ReachingScene.load(scene_file)
-    y = R.synthetic_reach(scene, 9, seed=1)[:15]
+    y = G.synthetic_observations(scene, 9, seed=1)[:15]
     y[3] = np.nan
     y[7, 1] = np.nan                              # one empty cell loses the frame
     path = tmp_path / "obs.csv"
@@ -59,7 +60,7 @@ def test_observations_csv_prefix_with_lost_frames(capsys, scene_file, tmp_path):
     assert post.shape == (15, 16)
     np.testing.assert_allclose(post[3], post[2], atol=1e-12)            # lost frames change nothing
     np.testing.assert_allclose(post[7], post[6], atol=1e-12)
-    expected = R.infer_online(scene, np.round(y, 6)).numpy()
+    expected = G.online_posterior(scene, np.round(y, 6)).numpy()
     np.testing.assert_allclose(post, expected, atol=1e-8)
 
 

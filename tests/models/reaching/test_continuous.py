@@ -9,10 +9,11 @@ import torch
 
 import ppl_ige as ige
 from ppl_ige.distributions import TrajectoryLikelihood
+from ppl_ige.goals import goal_model, plan_all_goals, synthetic_observations
 from ppl_ige.inference import enumerate as enumerate_posterior
 from ppl_ige.inference.importance import importance
 from ppl_ige.inference.smc import smc
-from ppl_ige.models.reaching import ReachingScene, plan_all_targets, reaching_model, synthetic_reach
+from ppl_ige.models.reaching import ReachingScene
 from ppl_ige.models.reaching.continuous import (
     NOISE_SCALE_PRIOR,
     PlanBank,
@@ -37,22 +38,22 @@ def scene():
 
 @pytest.fixture(scope="module")
 def plans(scene):
-    return plan_all_targets(scene)
+    return plan_all_goals(scene)
 
 
 @pytest.fixture(scope="module")
 def short():
     """The built-in scene cut to 40 frames, for the continuous-target tests."""
     s = dataclasses.replace(ReachingScene.default(), frames=40)
-    return s, plan_all_targets(s)
+    return s, plan_all_goals(s)
 
 
 def test_importance_and_smc_agree_with_enumeration_on_reaching(scene, plans):
-    y = synthetic_reach(scene, 5, seed=1, plans=plans)
+    y = synthetic_observations(scene, 5, seed=1, plans=plans)
     with ige.handlers.cache():
-        exact = enumerate_posterior(reaching_model, scene, y, max_plate_nesting=0)
-        sampled = importance(reaching_model, scene, y, num_samples=20_000, seed=0, max_plate_nesting=0)
-        filtered = smc(reaching_model, scene, y, num_particles=20_000, seed=0, rejuvenate=True,
+        exact = enumerate_posterior(goal_model, scene, y, max_plate_nesting=0)
+        sampled = importance(goal_model, scene, y, num_samples=20_000, seed=0, max_plate_nesting=0)
+        filtered = smc(goal_model, scene, y, num_particles=20_000, seed=0, rejuvenate=True,
                        max_plate_nesting=0)
     for post in (sampled, filtered):
         assert post.step_probs("goal").shape == (scene.frames, 16)
@@ -108,8 +109,8 @@ def test_continuous_target_is_located_by_importance_and_smc(short):
 def test_noise_scale_inferred_jointly_with_the_target(short):
     scene, plans = short
     true_scale = 2.0
-    y = synthetic_reach(dataclasses.replace(scene, observation_noise=true_scale * scene.observation_noise), 9,
-                        seed=3, plans=plans)
+    noisier = dataclasses.replace(scene, observation_noise=true_scale * scene.observation_noise)
+    y = synthetic_observations(noisier, 9, seed=3, plans=plans)
     post = importance(reaching_noise_model, scene, y, plans, num_samples=1500, seed=0, batch_size=500,
                       max_plate_nesting=0)
     filt = smc(reaching_noise_model, scene, y, plans, num_particles=240, num_islands=4, seed=0,

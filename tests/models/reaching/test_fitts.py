@@ -8,6 +8,7 @@ import pytest
 import torch
 
 import ppl_ige as ige
+from ppl_ige import goals as G
 from ppl_ige.models import reaching as R
 from ppl_ige.planning import ILQG, ReachTask
 
@@ -23,14 +24,14 @@ def scene():
 def store(scene):
     store = {}
     with ige.handlers.cache(store=store):
-        R.plan_all_targets(scene)
+        G.plan_all_goals(scene)
     return store
 
 
 @pytest.fixture(scope="module")
 def plans(scene, store):
     with ige.handlers.cache(store=store):
-        return R.plan_all_targets(scene)
+        return G.plan_all_goals(scene)
 
 
 def test_arrival_frames_follow_fitts_law_and_grow_with_distance(scene):
@@ -44,10 +45,10 @@ def test_arrival_frames_follow_fitts_law_and_grow_with_distance(scene):
     assert np.all(np.diff(frames[order]) >= 0) and frames[order[-1]] - frames[order[0]] >= 20
     assert 1 <= frames.min() and frames.max() <= scene.horizon
     # the task for any batch of goals carries their frames
-    task = scene.reach_task(torch.tensor([[3, 0], [15, 12]]))
+    task = scene.task(torch.tensor([[3, 0], [15, 12]]))
     np.testing.assert_array_equal(task.arrival_frames, frames[[[3, 0], [15, 12]]])
     assert R.ReachingScene.default().arrival_frames() is None
-    assert R.ReachingScene.default().reach_task(torch.tensor(3)).arrival_frames is None
+    assert R.ReachingScene.default().task(torch.tensor(3)).arrival_frames is None
 
 
 def test_plans_arrive_by_their_frame_and_hold_for_all_16_targets(scene, plans):
@@ -64,12 +65,12 @@ def test_plans_arrive_by_their_frame_and_hold_for_all_16_targets(scene, plans):
 
 
 def test_enumeration_sums_to_one_and_equals_the_fast_path(scene, store, plans):
-    y = R.synthetic_reach(scene, 6, seed=3, plans=plans)
+    y = G.synthetic_observations(scene, 6, seed=3, plans=plans)
     with ige.handlers.cache(store=store):
-        probs = R.infer_enumerate(scene, y)
+        probs = G.enumerated_posterior(scene, y)
     assert probs.shape == (scene.frames, 16)
     torch.testing.assert_close(probs.sum(-1), torch.ones(scene.frames, dtype=probs.dtype), atol=1e-9, rtol=0)
-    torch.testing.assert_close(probs, R.infer_online(scene, y, plans), atol=1e-8, rtol=1e-6)
+    torch.testing.assert_close(probs, G.online_posterior(scene, y, plans), atol=1e-8, rtol=1e-6)
     assert int(probs[-1].argmax()) == 6
 
 

@@ -9,6 +9,7 @@ import pytest
 import torch
 
 import ppl_ige as ige
+from ppl_ige import goals as G
 from ppl_ige.inference import enumerate as enumerate_posterior
 from ppl_ige.models import reaching as R
 
@@ -25,14 +26,14 @@ def store(scene):
     """One cache store shared by the tests: the 16 plans are made once."""
     store = {}
     with ige.handlers.cache(store=store):
-        R.plan_all_targets(scene)
+        G.plan_all_goals(scene)
     return store
 
 
 @pytest.fixture(scope="module")
 def plans(scene, store):
     with ige.handlers.cache(store=store):
-        return R.plan_all_targets(scene)
+        return G.plan_all_goals(scene)
 
 
 def test_target_numbering():
@@ -103,9 +104,9 @@ def test_plans_reach_every_target(plans, scene):
 
 
 def test_synthetic_reach_is_seeded_and_noisy(scene, plans):
-    a = R.synthetic_reach(scene, 5, seed=3, plans=plans)
-    b = R.synthetic_reach(scene, 5, seed=3, plans=plans)
-    c = R.synthetic_reach(scene, 5, seed=4, plans=plans)
+    a = G.synthetic_observations(scene, 5, seed=3, plans=plans)
+    b = G.synthetic_observations(scene, 5, seed=3, plans=plans)
+    c = G.synthetic_observations(scene, 5, seed=4, plans=plans)
     assert a.shape == (FRAMES, 3)
     np.testing.assert_array_equal(a, b)
     assert not np.allclose(a, c)
@@ -117,11 +118,11 @@ def test_synthetic_reach_is_seeded_and_noisy(scene, plans):
 
 
 def test_enumeration_equals_online_fast_path_and_sums_to_one(scene, store, plans):
-    y = R.synthetic_reach(scene, 13, seed=0, plans=plans)
+    y = G.synthetic_observations(scene, 13, seed=0, plans=plans)
     y[[4, 5, 20]] = np.nan                                            # lost frames
     with ige.handlers.cache(store=store):
-        probs = R.infer_enumerate(scene, y)
-        fast = R.infer_online(scene, y)
+        probs = G.enumerated_posterior(scene, y)
+        fast = G.online_posterior(scene, y)
     assert probs.shape == (FRAMES, 16)
     torch.testing.assert_close(probs.sum(-1), torch.ones(FRAMES, dtype=probs.dtype))
     torch.testing.assert_close(fast.to(probs.dtype), probs, atol=1e-9, rtol=0)
@@ -135,10 +136,10 @@ def test_a_target_the_prior_rules_out_stays_at_zero(scene, store, plans):
     prior = np.full(16, 1 / 15)
     prior[0] = 0.0
     ruled_out = dataclasses.replace(scene, goal_prior=tuple(prior))
-    y = R.synthetic_reach(scene, 0, seed=0, plans=plans)
+    y = G.synthetic_observations(scene, 0, seed=0, plans=plans)
     with ige.handlers.cache(store=store):
-        probs = R.infer_enumerate(ruled_out, y)
-        fast = R.infer_online(ruled_out, y)
+        probs = G.enumerated_posterior(ruled_out, y)
+        fast = G.online_posterior(ruled_out, y)
     assert (probs[:, 0] == 0).all() and (fast[:, 0] == 0).all()
     torch.testing.assert_close(fast.to(probs.dtype), probs, atol=1e-9, rtol=0)
 
@@ -147,9 +148,9 @@ def test_the_model_posterior_is_bayes_rule_over_per_target_likelihoods(scene, st
     """Independent check: score each target's plan alone (no enumeration) and apply Bayes' rule."""
     from ppl_ige.distributions import TrajectoryLikelihood
 
-    y = R.synthetic_reach(scene, 6, seed=2, plans=plans)[:30]
+    y = G.synthetic_observations(scene, 6, seed=2, plans=plans)[:30]
     with ige.handlers.cache(store=store):
-        post = enumerate_posterior(R.reaching_model, scene, y)
+        post = enumerate_posterior(G.goal_model, scene, y)
     logp = torch.stack([
         TrajectoryLikelihood(plans[k], scene.sensor, scene.motion_noise, frames=FRAMES).log_prob(y)
         for k in range(16)])
@@ -159,21 +160,21 @@ def test_the_model_posterior_is_bayes_rule_over_per_target_likelihoods(scene, st
 
 
 def test_enumeration_under_cache_equals_enumeration_without(scene, store, plans):
-    y = R.synthetic_reach(scene, 2, seed=5, plans=plans)[:25]
+    y = G.synthetic_observations(scene, 2, seed=5, plans=plans)[:25]
     with ige.handlers.cache(store=store) as c:
-        cached = R.infer_enumerate(scene, y)
-        again = R.infer_enumerate(scene, y)
+        cached = G.enumerated_posterior(scene, y)
+        again = G.enumerated_posterior(scene, y)
     assert c.misses == 0 and c.hits == 2
-    uncached = R.infer_enumerate(scene, y)                            # plans from scratch
+    uncached = G.enumerated_posterior(scene, y)                            # plans from scratch
     torch.testing.assert_close(cached, again)
     torch.testing.assert_close(cached, uncached, atol=1e-6, rtol=0)
 
 
 def test_prefix_posterior_is_the_prefix_of_the_full_posterior(scene, store, plans):
-    y = R.synthetic_reach(scene, 9, seed=6, plans=plans)
+    y = G.synthetic_observations(scene, 9, seed=6, plans=plans)
     with ige.handlers.cache(store=store):
-        full = R.infer_enumerate(scene, y)
-        prefix = R.infer_enumerate(scene, y[:17])
+        full = G.enumerated_posterior(scene, y)
+        prefix = G.enumerated_posterior(scene, y[:17])
     torch.testing.assert_close(prefix, full[:17])
 
 
@@ -195,10 +196,10 @@ def test_settling_frame():
     probs = np.full((6, 16), 0.01)
     probs[:, 3] = [0.5, 0.1, 0.6, 0.1, 0.7, 0.8]
     probs[:, 4] = [0.2, 0.3, 0.1, 0.3, 0.1, 0.1]
-    assert R.settling_frame(probs, 3) == 4
-    assert R.settling_frame(probs, 4) == 6
+    assert G.settling_frame(probs, 3) == 4
+    assert G.settling_frame(probs, 4) == 6
     probs[:, 3] = 0.9
-    assert R.settling_frame(probs, 3) == 0
+    assert G.settling_frame(probs, 3) == 0
 
 
 def test_anova_matches_a_hand_computed_balanced_two_way_anova():
@@ -221,24 +222,24 @@ def test_anova_matches_a_hand_computed_balanced_two_way_anova():
 
 def test_bad_inputs(scene, store):
     with pytest.raises(ValueError, match="target indices"):
-        scene.reach_task(16)
+        scene.task(16)
     with pytest.raises(ValueError, match="expected shape"):
-        R.infer_online(scene, np.zeros((5, 2)))
+        G.online_posterior(scene, np.zeros((5, 2)))
     with ige.handlers.cache(store=store):
         with pytest.raises(ValueError, match="more than"):
-            R.infer_enumerate(scene, np.zeros((FRAMES + 1, 3)))
+            G.enumerated_posterior(scene, np.zeros((FRAMES + 1, 3)))
     with pytest.raises(ValueError, match="method"):
         R.run_experiment(scene, 1, method="guess")
     with pytest.raises(ValueError, match="no usable frame"):
-        R.observations_from(np.full((3, 3), np.nan), FRAMES)
+        G.check_observations(scene, np.full((3, 3), np.nan))
 
 
 def test_enumeration_with_goal_on_a_deeper_dimension(scene, store, plans):
     """Under max_plate_nesting=2 the goal has shape (16, 1, 1): plans and EKF broadcast the same way."""
-    y = R.synthetic_reach(scene, 10, seed=7, plans=plans)[:30]
+    y = G.synthetic_observations(scene, 10, seed=7, plans=plans)[:30]
     with ige.handlers.cache(store=store):
-        flat = R.infer_enumerate(scene, y)
-        deep = enumerate_posterior(R.reaching_model, scene, y, max_plate_nesting=2).step_probs("goal")
+        flat = G.enumerated_posterior(scene, y)
+        deep = enumerate_posterior(G.goal_model, scene, y, max_plate_nesting=2).step_probs("goal")
     torch.testing.assert_close(deep.to(flat.dtype), flat, atol=1e-9, rtol=0)
 
 
@@ -247,8 +248,8 @@ def test_relinearized_ekf_gives_nearly_the_same_posterior(scene, plans):
     the nominal linearization the fast path uses is adequate here (measured max |dP| ~ 0.01)."""
     from ppl_ige.distributions import TrajectoryLikelihood
 
-    y = R.synthetic_reach(scene, 7, seed=8, plans=plans)
-    log_prior = torch.log(scene.goal_prior_tensor)[:, None]
+    y = G.synthetic_observations(scene, 7, seed=8, plans=plans)
+    log_prior = torch.log(scene.goal_probs)[:, None]
     posts = []
     for relinearize in (False, True):
         track = TrajectoryLikelihood(plans, scene.sensor, scene.motion_noise, frames=FRAMES,
@@ -265,16 +266,16 @@ def test_the_whole_reach_as_one_observed_site(scene, store, plans):
 
     from ppl_ige.distributions import TrajectoryLikelihood
 
-    y = R.synthetic_reach(scene, 3, seed=9, plans=plans)[:35]
+    y = G.synthetic_observations(scene, 3, seed=9, plans=plans)[:35]
     y[10] = np.nan
 
     def one_site(scene, observed):
-        goal = pyro.sample("goal", dist.Categorical(scene.goal_prior_tensor))
-        plan = ige.plan(scene.body, scene.reach_task(goal))
+        goal = pyro.sample("goal", dist.Categorical(scene.goal_probs))
+        plan = ige.plan(scene.body, scene.task(goal))
         pyro.sample("hand", TrajectoryLikelihood(plan, scene.sensor, scene.motion_noise, frames=scene.frames),
                     obs=torch.as_tensor(observed))
 
     with ige.handlers.cache(store=store):
         whole = enumerate_posterior(one_site, scene, y).probs("goal")
-        per_frame = R.infer_enumerate(scene, y)[-1]
+        per_frame = G.enumerated_posterior(scene, y)[-1]
     torch.testing.assert_close(whole.to(per_frame.dtype), per_frame, atol=1e-9, rtol=0)

@@ -75,7 +75,7 @@ NOISE = MotionNoise(control_std=(0.4, 0.7), state_std=0.05, initial_std=0.2)
 def observations(plan, sensor, seed=3, T=6):
     rng = np.random.default_rng(seed)
     track = TrajectoryLikelihood(plan, sensor, NOISE)
-    mean = track._ybar[:, 0]
+    mean = track.precomputation.ybar[:, 0]
     return mean.numpy() + rng.standard_normal(mean.shape)
 
 
@@ -264,7 +264,7 @@ def test_relinearized_ekf_equals_a_textbook_ekf_on_a_nonlinear_sensor():
 
 def test_relinearized_equals_nominal_for_a_linear_sensor():
     plan, sensor = linear_plan(batch=(2, 3)), make_sensor()
-    ybar = TrajectoryLikelihood(plan, sensor, NOISE)._ybar[:, 0, 0].numpy()
+    ybar = TrajectoryLikelihood(plan, sensor, NOISE).precomputation.ybar[:, 0, 0].numpy()
     y = ybar + np.random.default_rng(5).standard_normal(ybar.shape)
     y[[1, 4]] = np.nan
     a = TrajectoryLikelihood(plan, sensor, NOISE).log_likelihoods(y)

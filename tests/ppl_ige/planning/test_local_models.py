@@ -5,6 +5,7 @@ import pytest
 from scipy.stats import multivariate_normal
 
 import ppl_ige as ige
+from ppl_ige.planning.ilqg import Plan
 from ppl_ige.planning.local_models import (
     LearnedLocalModels,
     LinearGaussianController,
@@ -19,6 +20,7 @@ from ppl_ige.planning.local_models import (
     trajectory_distribution,
     trajectory_kl,
 )
+from ppl_ige.planning.plans import StackedPlan, stack_plans
 
 
 def random_linear_system(nx=4, nu=2, T=8, seed=0, noise=0.01):
@@ -346,3 +348,36 @@ def test_bad_input_is_rejected_with_clear_messages():
         LearnedLocalModels(init_std=-1.0)
     with pytest.raises(ValueError, match="start"):
         LearnedLocalModels(iterations=1)(LinearBody(), ReachOrigin(), start=np.zeros(3))
+
+
+def test_stacked_plans_index_their_goal_axis_like_a_batched_plan():
+    """Learned skills of K goals, stacked, are indexed by goal as an iLQG plan batched over
+    goals is: an int gives one goal's arrays, a slice or an enumerated goal tensor a sub-batch."""
+    import torch
+
+    body = LinearBody()
+    tasks = [ReachOrigin(T=6), ReachOrigin(T=6), ReachOrigin(T=6)]
+    for i, task in enumerate(tasks):
+        task.c = task.c + 0.1 * i
+    plans = [LearnedLocalModels(iterations=1, samples=3, seed=0)(body, task) for task in tasks]
+    stacked = stack_plans(plans)
+    assert stacked.batch_shape == (3,) and stacked.horizon == 6
+    fields = ("states", "controls", "gains", "A", "B")
+    one = stacked[1]
+    assert isinstance(one, StackedPlan) and one.batch_shape == ()
+    for k in fields:
+        assert np.array_equal(getattr(one, k), getattr(plans[1], k))
+    assert stacked[1:].batch_shape == (2,)
+    goal = torch.arange(3).reshape(3, 1)  # an enumerated goal site's value
+    picked = stacked[goal]
+    assert picked.batch_shape == (3, 1)
+    assert np.array_equal(picked.controls[2, 0], plans[2].controls)
+    batched = Plan(*(getattr(stacked, k) for k in fields), np.zeros(3), np.zeros(3, int), np.ones(3, bool),
+                   np.zeros(3), dt=0.1)
+    for index in (2, slice(0, 2), np.array([2, 0]), goal):
+        for k in fields:
+            assert np.array_equal(getattr(stacked[index], k), getattr(batched[index], k))
+    with pytest.raises(IndexError, match="no batch"):
+        one[0]
+    with pytest.raises(IndexError, match="too many"):
+        stacked[0, 0]

@@ -1,16 +1,10 @@
-"""Goal inference from driving: which parking spot is the car heading for? (report Fig. 1c)
+"""The parking lot: which spot is the car heading for? (report Fig. 1c)
 
-The same program as reaching (:mod:`ppl_ige.models.reaching`) with another body: a car
-(:mod:`ppl_ige.physics.car`, a MuJoCo kinematic-bicycle-like car with speed and steering
-actuators) in a parking lot, its own task cost (:class:`ParkTask`), and the same iLQG,
-trajectory likelihood and enumeration, unchanged::
-
-    spot = pyro.sample("spot", dist.Categorical(logits=scene.spot_prior_tensor.log()))
-    plan = ige.plan(scene.body, scene.park_task(spot), warm_start=scene.cruise_controls)   # iLQG
-    track = TrajectoryLikelihood(plan, scene.sensor, scene.motion_noise)   # EKF over the plan
-    for t, frame in enumerate(track.steps(observed)):
-        with poutine.mask(mask=frame.seen):
-            pyro.sample(f"car_{t}", frame.predictive, obs=frame.y)
+The same goal-inference program as reaching (:func:`ppl_ige.goals.goal_model`) with another
+body: a car (:mod:`ppl_ige.physics.car`, a MuJoCo kinematic-bicycle-like car with speed and
+steering actuators), its own task cost (:class:`~ppl_ige.planning.tasks.ParkTask`), and the
+same iLQG, trajectory likelihood and enumeration, unchanged. A :class:`ParkingScene` is a
+:class:`~ppl_ige.protocols.GoalScene` whose goals are the free spots.
 
 The lot (a :class:`ParkingScene`, data with JSON load/save): an aisle along +x (its centre
 line ``y = aisle_y``), free spots in a row on each side (nose-in: a spot's heading points
@@ -27,42 +21,25 @@ t = 0 .. frames-1.
 from __future__ import annotations
 
 import dataclasses
-import functools
 import json
 from dataclasses import dataclass, field
 from typing import ClassVar
 
 import numpy as np
-import pyro
-import pyro.distributions as dist
 import torch
-from pyro import poutine
 
-import ppl_ige as ige
-from ppl_ige.distributions import MotionNoise, Sensor, TrajectoryLikelihood, as_observations
-from ppl_ige.inference import enumerate as enumerate_posterior
+from ppl_ige.distributions import MotionNoise, Sensor
+from ppl_ige.goals import DiscreteGoals
 from ppl_ige.models.common.scene_files import JsonScene
 from ppl_ige.physics.car import CAR_SITES, CarDescription, car_body
 from ppl_ige.planning.ilqg import ILQG
 from ppl_ige.planning.tasks import ParkingCosts, ParkTask
 
-__all__ = [
-    "ParkingCosts",
-    "ParkTask",
-    "ParkingScene",
-    "parking_model",
-    "plan_all_spots",
-    "synthetic_drive",
-    "infer_online",
-    "infer_enumerate",
-    "settling_frame",
-    "entropy",
-    "default_scene",
-]
+__all__ = ["ParkingScene"]
 
 
 @dataclass
-class ParkingScene(JsonScene):
+class ParkingScene(DiscreteGoals, JsonScene):
     """A parking lot: data that defines the model.
 
     :param spots: ``(K, 3)`` free spots ``[x, y, heading]`` (centre, metres; the heading
@@ -222,15 +199,19 @@ class ParkingScene(JsonScene):
         u[:, 0] = self.car_start[3]
         return u
 
-    def plan(self, spot):
-        """``ige.plan`` of parking in spot(s) ``spot`` (iLQG from the cruise controls)."""
-        return ige.plan(self.body, self.park_task(spot), warm_start=self.cruise_controls)
+    goal_name: ClassVar[str] = "spot"
+    observation_name: ClassVar[str] = "car"
 
-    def park_task(self, spot) -> ParkTask:
+    @property
+    def plan_options(self) -> dict:
+        """iLQG starts from the cruise controls (``ige.plan``'s ``warm_start``)."""
+        return {"warm_start": self.cruise_controls}
+
+    def task(self, spot) -> ParkTask:
         """The iLQG task of parking in spot(s) ``spot`` (an index tensor of any shape)."""
         spot = torch.as_tensor(spot).long()
         if ((spot < 0) | (spot >= self.n_spots)).any():
-            raise ValueError(f"park_task: spot indices are 0..{self.n_spots - 1}")
+            raise ValueError(f"task: spot indices are 0..{self.n_spots - 1}")
         return ParkTask(self.spots[spot.numpy()], self.aisle_y, self.costs)
 
     @property
@@ -253,7 +234,13 @@ class ParkingScene(JsonScene):
         return MotionNoise(control_std=self.control_std(filtering=True), state_std=self.state_noise)
 
     @property
-    def spot_prior_tensor(self) -> torch.Tensor:
+    def control_noise_std(self) -> np.ndarray:
+        """The std of the noise on each control of a drive, (nu,)."""
+        return np.asarray(self.control_std())
+
+    @property
+    def goal_probs(self) -> torch.Tensor:
+        """The prior over spots, (K,) (uniform without ``spot_prior``)."""
         K = self.n_spots
         p = np.full(K, 1.0 / K) if self.spot_prior is None else np.asarray(self.spot_prior)
         return torch.as_tensor(p, dtype=torch.float64)
@@ -261,89 +248,3 @@ class ParkingScene(JsonScene):
     def car_start_position(self) -> np.ndarray:
         """The tracked centre's position at frame 0, (3,)."""
         return np.array([self.car_start[0], self.car_start[1], 0.0])
-
-
-# --- the generative program -----------------------------------------------------------------------
-
-
-def parking_model(scene: ParkingScene, observed):
-    """The report's Eq. 1 with a car: a spot, its plan, the EKF score of each observed frame.
-
-    :param observed: ``(n, 3 * len(scene.sites))`` observed positions of the tracked points
-        (n <= scene.frames; NaN rows: lost).
-    """
-    spot = pyro.sample("spot", dist.Categorical(logits=scene.spot_prior_tensor.log()))
-    plan = ige.plan(scene.body, scene.park_task(spot), warm_start=scene.cruise_controls)
-    track = TrajectoryLikelihood(plan, scene.sensor, scene.motion_noise, frames=scene.frames)
-    for t, frame in enumerate(track.steps(observed)):
-        with poutine.mask(mask=frame.seen):
-            pyro.sample(f"car_{t}", frame.predictive, obs=frame.y)
-
-
-def plan_all_spots(scene: ParkingScene):
-    """The plans to every spot, one batched ``ige.plan`` call (what enumeration asks for)."""
-    return scene.plan(torch.arange(scene.n_spots))
-
-
-def infer_enumerate(scene: ParkingScene, observed) -> torch.Tensor:
-    """P(spot | frames 0..t) for every observed frame t by ``ppl_ige.inference.enumerate``, (n, K)."""
-    post = enumerate_posterior(parking_model, scene, observed, max_plate_nesting=0)
-    return post.step_probs("spot")
-
-
-def infer_online(scene: ParkingScene, observed, plans=None) -> torch.Tensor:
-    """The same posterior as :func:`infer_enumerate` from one EKF pass over all plans, (n, K)."""
-    plans = plan_all_spots(scene) if plans is None else plans
-    track = TrajectoryLikelihood(plans, scene.sensor, scene.motion_noise, frames=scene.frames)
-    ll = track.log_likelihoods(observed)
-    return torch.softmax(torch.log(scene.spot_prior_tensor)[:, None] + ll.cumsum(-1), 0).T
-
-
-def synthetic_drive(scene: ParkingScene, spot: int, seed: int, n: int | None = None, plans=None,
-                    return_states: bool = False):
-    """Noisy drives as the report makes its synthetic data: the plan to ``spot`` rolled out
-    closed-loop with Gaussian noise on the speed and steering controls, then seen with
-    Gaussian noise on the tracked points.
-
-    :returns: observations ``(frames, 3 * len(sites))`` (or ``(n, frames, ...)`` when ``n`` is
-        given); with ``return_states`` also the true states ``(..., frames, nx)``.
-    """
-    rng = np.random.default_rng(seed)
-    plan = scene.plan(torch.tensor(spot)) if plans is None else plans[spot]
-    X = ige.simulate(scene.body, plan, control_noise=np.asarray(scene.control_std()), n=1 if n is None else n,
-                     seed=int(rng.integers(2**31)))
-    X = np.asarray(X)[..., : scene.frames, :]
-    pts = scene.sensor.observe(torch.as_tensor(X)).numpy()
-    y = pts + scene.observation_noise * rng.standard_normal(pts.shape)
-    if n is None:
-        y, X = y[0], X[0]
-    return (y, X) if return_states else y
-
-
-def entropy(probs) -> np.ndarray:
-    """Shannon entropy (nats) of each row of ``probs`` (..., K)."""
-    p = np.asarray(probs, dtype=float)
-    return np.maximum(-np.sum(np.where(p > 0, p * np.log(np.where(p > 0, p, 1.0)), 0.0), -1), 0.0)
-
-
-def settling_frame(probs, true_spot: int) -> int:
-    """The first frame from which ``true_spot`` stays the MAP to the end; len(probs) if it never does."""
-    probs = np.asarray(probs)
-    wrong = np.nonzero(probs.argmax(-1) != true_spot)[0]
-    return 0 if len(wrong) == 0 else int(wrong[-1]) + 1
-
-
-def observations_from(scene: ParkingScene, observed) -> tuple[torch.Tensor, torch.Tensor]:
-    """Validate observed frames against a scene: (y, seen)."""
-    y, seen = as_observations(observed, 3 * len(scene.sites))
-    if y.shape[0] > scene.frames:
-        raise ValueError(f"{y.shape[0]} observed frames, more than the scene's {scene.frames}")
-    if not bool(seen.any()):
-        raise ValueError("no usable frame: every observed frame is lost")
-    return y, seen
-
-
-@functools.lru_cache(maxsize=1)
-def default_scene() -> ParkingScene:
-    """The built-in lot, loaded once."""
-    return ParkingScene.default()

@@ -1,18 +1,9 @@
-"""Goal inference from reaching: the report's first thrust (Figs. 1-5).
+"""The reaching scene: a seated adult's left arm over a table with a 4x4 grid of targets (report Figs. 1-5).
 
-A humanoid's 6-DoF left arm reaches for one of 16 targets on a table; an observer sees
-the hand, frame by frame (a Kinect's skeleton track), and infers the target. The
-generative program is the report's Eq. 1, written as a Pyro model::
-
-    goal = pyro.sample("goal", dist.Categorical(logits=scene.goal_prior_tensor.log()))
-    plan = ige.plan(scene.body, scene.reach_task(goal))            # iLQG, memoized by cache()
-    track = TrajectoryLikelihood(plan, scene.sensor, scene.motion_noise, frames=scene.frames)
-    for t, frame in enumerate(track.steps(observed)):
-        with poutine.mask(mask=frame.seen):                          # a lost frame scores 0
-            pyro.sample(f"hand_{t}", frame.predictive, obs=frame.y)
-
-and ``ppl_ige.inference.enumerate`` inverts it: the posterior over the 16 targets after
-every frame.
+A scene is data (the report measures it with a Kinect: table height, target positions, the
+actor's size), loadable from JSON, and a :class:`~ppl_ige.protocols.GoalScene` of the
+goal-inference program :func:`ppl_ige.goals.goal_model`: its goals are the 16 targets, its
+body the MuJoCo arm, its sensor the tracked hand.
 
 Target numbering: index = row * 4 + col, 0-based; row 0 is nearest the body, column 0 on
 the left hand's side (columns 0-1 are the "left" side of the report's ANOVA). The report
@@ -20,55 +11,31 @@ numbers its targets 1..16 down each column (1-based), so its number is ``col * 4
 1``: its targets 5 and 8 (rows 1 and 4 of column 2) are our indices 1 and 13.
 
 Frames: frame t observes the plan's state x_t, t = 0 .. frames-1, so a scene with 120
-frames plans 119 steps of ``dt`` seconds from the start pose.
+frames plans a horizon of 119 steps of ``dt`` seconds from the start pose.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import functools
 import json
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, ClassVar
+from typing import ClassVar
 
 import numpy as np
-import pyro
-import pyro.distributions as dist
 import torch
-from pyro import poutine
-from tqdm import tqdm
 
-import ppl_ige as ige
-from ppl_ige.distributions import MotionNoise, Sensor, TrajectoryLikelihood, as_observations
-from ppl_ige.inference import enumerate as enumerate_posterior
+from ppl_ige.distributions import MotionNoise, Sensor
+from ppl_ige.goals import DiscreteGoals
 from ppl_ige.models.common.scene_files import JsonScene
 from ppl_ige.physics.arm import ArmDescription, build_arm
 from ppl_ige.planning.tasks import ReachTask
 
-if TYPE_CHECKING:
-    import pandas as pd
+__all__ = ["ReachingScene", "target_index", "target_row_col", "report_number", "N_ROWS", "N_COLS",
+           "N_TARGETS"]
 
-__all__ = [
-    "ReachingScene",
-    "reaching_model",
-    "target_index",
-    "target_row_col",
-    "report_number",
-    "plan_all_targets",
-    "synthetic_reach",
-    "infer_online",
-    "infer_enumerate",
-    "settling_frame",
-    "run_experiment",
-    "anova_row_side",
-    "REPORT_ANOVA",
-]
 
 N_ROWS = N_COLS = 4
 N_TARGETS = N_ROWS * N_COLS
-REPORT_ANOVA = {"row": {"F": 12.53, "df": (3, 79), "p": "< 0.00001"},
-                "side": {"F": 4.44, "df": (1, 79), "p": "< 0.05"}}
-"""The report's two-way ANOVA of the settling frame on row and side (its denominators as printed)."""
 
 
 def target_index(row: int, col: int) -> int:
@@ -92,7 +59,7 @@ def report_number(index: int) -> int:
 
 
 @dataclass
-class ReachingScene(JsonScene):
+class ReachingScene(DiscreteGoals, JsonScene):
     """A reaching scene: data that defines a model (the report takes it from a Kinect).
 
     :param table_height: height of the table top above the floor, metres.
@@ -272,14 +239,17 @@ class ReachingScene(JsonScene):
             )
         return frames
 
-    def reach_task(self, goal) -> ReachTask:
+    goal_name: ClassVar[str] = "goal"
+    observation_name: ClassVar[str] = "hand"
+
+    def task(self, goal) -> ReachTask:
         """The iLQG task of reaching target(s) ``goal`` (an index tensor of any shape) with the hand.
 
         With ``movement_time`` the task carries each target's arrival frame (arrive, then hold).
         """
         goal = torch.as_tensor(goal).long()
         if ((goal < 0) | (goal >= N_TARGETS)).any():
-            raise ValueError("reach_task: target indices are 0..15")
+            raise ValueError("task: target indices are 0..15")
         arrival = self.arrival_frames()
         if arrival is None:
             return ReachTask(self.sites[0], self.targets[goal.numpy()])
@@ -299,7 +269,13 @@ class ReachingScene(JsonScene):
         return MotionNoise(control_std=u, state_std=self.state_noise)
 
     @property
-    def goal_prior_tensor(self) -> torch.Tensor:
+    def control_noise_std(self) -> float:
+        """The std of the noise on each control of a reach (the generative ``control_noise``)."""
+        return self.control_noise
+
+    @property
+    def goal_probs(self) -> torch.Tensor:
+        """The prior over the 16 targets, (16,) (uniform without ``goal_prior``)."""
         p = np.full(N_TARGETS, 1.0 / N_TARGETS) if self.goal_prior is None else np.asarray(self.goal_prior)
         return torch.as_tensor(p, dtype=torch.float64)
 
@@ -330,123 +306,3 @@ def _check_movement_time(mt) -> dict:
     return out
 
 
-# --- the generative program -----------------------------------------------------------------------
-
-
-def reaching_model(scene: ReachingScene, observed):
-    """The report's Eq. 1 as a Pyro model: a target, its plan, the EKF score of each observed frame.
-
-    :param observed: (n, 3) observed hand positions (n <= scene.frames; NaN rows: lost).
-    """
-    goal = pyro.sample("goal", dist.Categorical(logits=scene.goal_prior_tensor.log()))
-    plan = ige.plan(scene.body, scene.reach_task(goal))
-    track = TrajectoryLikelihood(plan, scene.sensor, scene.motion_noise, frames=scene.frames)
-    for t, frame in enumerate(track.steps(observed)):
-        with poutine.mask(mask=frame.seen):
-            pyro.sample(f"hand_{t}", frame.predictive, obs=frame.y)
-
-
-def plan_all_targets(scene: ReachingScene):
-    """The plans to all 16 targets, one batched ``ige.plan`` call (what enumeration asks for)."""
-    return ige.plan(scene.body, scene.reach_task(torch.arange(N_TARGETS)))
-
-
-def infer_enumerate(scene: ReachingScene, observed) -> torch.Tensor:
-    """P(target | frames 0..t) for every observed frame t by ``ppl_ige.inference.enumerate``, (n, 16)."""
-    post = enumerate_posterior(reaching_model, scene, observed, max_plate_nesting=0)
-    return post.step_probs("goal")
-
-
-def infer_online(scene: ReachingScene, observed, plans=None) -> torch.Tensor:
-    """The same posterior as :func:`infer_enumerate` by the fast path, (n, 16).
-
-    One EKF pass over the 16 plans gives every frame's predictive log-likelihood;
-    the posterior after frame t is softmax(log prior + their cumulative sum). Tests hold it
-    equal to enumeration of :func:`reaching_model`.
-    """
-    plans = plan_all_targets(scene) if plans is None else plans
-    track = TrajectoryLikelihood(plans, scene.sensor, scene.motion_noise, frames=scene.frames)
-    ll = track.log_likelihoods(observed)                              # (16, n)
-    return torch.softmax(torch.log(scene.goal_prior_tensor)[:, None] + ll.cumsum(-1), 0).T
-
-
-# --- synthetic reaches and the experiment --------------------------------------------------------
-
-
-def synthetic_reach(scene: ReachingScene, goal: int, seed: int, n: int | None = None, plans=None):
-    """Noisy reaches as the report makes them: the plan to ``goal`` rolled out closed-loop
-    with Gaussian noise on the controls, then seen with Gaussian noise on the hand.
-
-    :returns: observed hand positions (frames, 3), or (n, frames, 3) when ``n`` is given.
-    """
-    rng = np.random.default_rng(seed)
-    plan = ige.plan(scene.body, scene.reach_task(torch.tensor(goal))) if plans is None else plans[goal]
-    X = ige.simulate(scene.body, plan, control_noise=scene.control_noise, n=1 if n is None else n,
-                     seed=int(rng.integers(2**31)))
-    X = np.asarray(X)[..., : scene.frames, :]
-    hand = scene.sensor.observe(torch.as_tensor(X)).numpy()
-    y = hand + scene.observation_noise * rng.standard_normal(hand.shape)
-    return y[0] if n is None else y
-
-
-def settling_frame(probs, true_target: int) -> int:
-    """The first frame from which ``true_target`` stays the MAP to the end; len(probs) if it never does."""
-    probs = np.asarray(probs)
-    wrong = np.nonzero(probs.argmax(-1) != true_target)[0]
-    return 0 if len(wrong) == 0 else int(wrong[-1]) + 1
-
-
-def run_experiment(scene: ReachingScene, reaches_per_target: int = 5, seed: int = 0,
-                   method: str = "enumerate", targets=None,
-                   progress: bool = True) -> tuple[pd.DataFrame, dict]:
-    """The report's experiment: noisy reaches to each target, inferred frame by frame.
-
-    :returns: a DataFrame (one row per trial: target, row, col, side, seed, settling frame,
-        final P(true), final MAP correct) and the per-trial posteriors {(target, rep): (n, 16)}.
-    """
-    import pandas as pd
-
-    if method not in ("enumerate", "online"):
-        raise ValueError(f"run_experiment: method must be 'enumerate' or 'online', got {method!r}")
-    targets = range(N_TARGETS) if targets is None else targets
-    rows, posteriors = [], {}
-    with ige.handlers.cache():
-        plans = plan_all_targets(scene)
-        trials = [(g, r) for g in targets for r in range(reaches_per_target)]
-        for g, r in tqdm(trials, desc="reaches", disable=not progress):
-            trial_seed = seed * 100003 + g * 101 + r
-            y = synthetic_reach(scene, g, trial_seed, plans=plans)
-            probs = infer_enumerate(scene, y) if method == "enumerate" else infer_online(scene, y, plans)
-            probs = probs.numpy()
-            posteriors[(g, r)] = probs
-            row, col = target_row_col(g)
-            rows.append(dict(target=g, report_number=report_number(g), row=row, col=col,
-                             side="left" if col < 2 else "right", rep=r, seed=trial_seed,
-                             settling_frame=settling_frame(probs, g), final_p_true=float(probs[-1, g]),
-                             final_correct=bool(probs[-1].argmax() == g)))
-    return pd.DataFrame(rows), posteriors
-
-
-def anova_row_side(trials: pd.DataFrame) -> pd.DataFrame:
-    """Two-way ANOVA (type II, main effects) of the settling frame on row and side (statsmodels)."""
-    import statsmodels.api as sm
-    from statsmodels.formula.api import ols
-
-    fit = ols("settling_frame ~ C(row) + C(side)", data=trials).fit()
-    return sm.stats.anova_lm(fit, typ=2)
-
-
-@functools.lru_cache(maxsize=1)
-def default_scene() -> ReachingScene:
-    """The built-in scene, loaded once."""
-    return ReachingScene.default()
-
-
-def observations_from(observed, frames: int) -> tuple[torch.Tensor, torch.Tensor]:
-    """Validate observed hand positions against a scene's frame count: (y, seen)."""
-    y, seen = as_observations(observed, 3)
-    if y.shape[0] > frames:
-        raise ValueError(f"{y.shape[0]} observed frames, more than the scene's {frames}")
-    if not bool(seen.any()):
-        raise ValueError("no usable frame: every observed frame is lost")
-    return y, seen
