@@ -25,7 +25,13 @@ import numpy as np
 import torch
 
 from ppl_ige.models.btom import food_carts as fc
-from ppl_ige.planning.reachable_beliefs import reachable_belief_planner, reachable_beliefs, value_iteration
+from ppl_ige.models.btom.data import load_exp2
+from ppl_ige.planning.reachable_beliefs import (
+    reachable_belief_planner,
+    reachable_belief_value_iteration,
+    reachable_beliefs,
+)
+from ppl_ige.threads import torch_threads
 
 
 def _median_time(fn, repeats):
@@ -38,7 +44,7 @@ def _median_time(fn, repeats):
 
 
 def _matrix(result):
-    return np.array([s["arrangements"] for s in result["scenarios"]])
+    return np.array([s["arrangements"] for s in result.scenarios])
 
 
 def _pearson(a, b):
@@ -77,17 +83,21 @@ def main(argv=None):
     parser.add_argument("--threads", type=int, default=None, help="torch intra-op threads (default: torch's)")
     parser.add_argument("--data", default=None)
     args = parser.parse_args(argv)
-    if args.threads is not None:
-        torch.set_num_threads(args.threads)
+    threads = torch.get_num_threads() if args.threads is None else args.threads
+    with torch_threads(threads):
+        run_all(args)
 
+
+def run_all(args):
     t0 = time.perf_counter()
-    scene = fc.load_scene(args.data)
+    data = load_exp2(args.data)
+    scene = fc.CartScene.from_data(data)
     print(f"start-up (read stimuli, build the world): {time.perf_counter() - t0:.3f} s")
     print(f"torch threads: {torch.get_num_threads()}")
 
     pomdp = scene.world.pomdp(scene.task)
     t_bel, beliefs = _median_time(lambda: reachable_beliefs(pomdp, scene.task.priors), args.repeats)
-    t_vi, plan = _median_time(lambda: value_iteration(pomdp, beliefs), args.repeats)
+    t_vi, plan = _median_time(lambda: reachable_belief_value_iteration(pomdp, beliefs), args.repeats)
     distinct = len(torch.unique(beliefs.beliefs, dim=0))
     print(f"\n## Planning ({len(scene.task.priors)} priors: 22 test, 10 train, 6 + 6 TrueBelief)")
     print(f"reachable beliefs: {len(beliefs)} ({distinct} distinct vectors); "
@@ -98,14 +108,14 @@ def main(argv=None):
     print("\n## Whole of Experiment 2 at beta 1.5 (19 scenarios), median of", args.repeats)
     print("| model | plan (s, cold) | infer 19 scenarios (s) | r all 19x6 | r test 16x6 | max abs diff |")
     print("|---|---|---|---|---|---|")
-    results = {}
+    results, stores = {}, {model: {} for model in fc.MODELS}       # each model plans cold once
     for model in fc.MODELS:
-        fc._PLAN_STORE.clear()
-        cold = fc.exp2_posteriors(1.5, model, data_dir=args.data)
-        t_inf, warm = _median_time(lambda: fc.exp2_posteriors(1.5, model, data_dir=args.data), args.repeats)
-        mine, ref = _matrix(warm), fc.exp2_reference(model, 1.5, data_dir=args.data).numpy()
+        store = stores[model]
+        cold = fc.run_experiment2(1.5, model, data=data, store=store)
+        _, warm = _median_time(lambda: fc.run_experiment2(1.5, model, data=data, store=store), args.repeats)
+        mine, ref = _matrix(warm), np.array(data.reference_predictions(model, 1.5))
         results[model] = (mine, ref)
-        print(f"| {model} | {cold['timing_s']['plan']:.3f} | {warm['timing_s']['infer']:.3f} | "
+        print(f"| {model} | {cold.timing_s['plan']:.3f} | {warm.timing_s['infer']:.3f} | "
               f"{_pearson(mine, ref):.5f} | {_pearson(mine[3:], ref[3:]):.5f} | "
               f"{np.abs(mine - ref).max():.4f} |")
 
@@ -116,20 +126,19 @@ def main(argv=None):
           f"r all 19x6 = {_pearson(quirk, ref):.5f}, max abs diff {np.abs(quirk - ref).max():.4f}")
 
     betas = [0.25 * i for i in range(1, 21)]
-    for model in fc.MODELS:
-        fc.exp2_posteriors(1.5, model, data_dir=args.data)                       # plans cached
     t_sweep, sweep = _median_time(
-        lambda: {(m, b): fc.exp2_posteriors(b, m, data_dir=args.data) for m in fc.MODELS for b in betas},
-        max(1, args.repeats // 3))
+        lambda: {(m, b): fc.run_experiment2(b, m, data=data, store=stores[m])
+                 for m in fc.MODELS for b in betas},
+        max(1, args.repeats // 3))                                              # plans in the store
     print(f"\n## Sweep: 3 models x 20 betas x 19 scenarios, plans reused: {t_sweep:.2f} s")
     print("| beta | " + " | ".join(f"r {m}" for m in fc.MODELS) + " |")
     print("|---|---|---|---|")
     for b in betas:
-        rs = [_pearson(_matrix(sweep[(m, b)]), fc.exp2_reference(m, b, data_dir=args.data).numpy())
-              for m in fc.MODELS]
+        rs = [_pearson(_matrix(sweep[(m, b)]), data.reference_predictions(m, b)) for m in fc.MODELS]
         print(f"| {b:.2f} | " + " | ".join(f"{r:.4f}" for r in rs) + " |")
 
-    t_on, _ = _median_time(lambda: fc.exp2_online(1.5, "btom", data_dir=args.data), args.repeats)
+    t_on, _ = _median_time(
+        lambda: fc.run_experiment2(1.5, "btom", data=data, store=stores["btom"], online=True), args.repeats)
     print(f"\nonline posteriors (after every move), 19 scenarios, BToM: {t_on:.3f} s")
 
 

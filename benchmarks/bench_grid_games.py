@@ -1,11 +1,12 @@
-"""Grid games (issue 5): speed of planning and repeated play, and joint success per game.
+"""Grid games (Kleiman-Weiner et al. 2016): speed of planning and repeated play, and joint success.
 
     python benchmarks/bench_grid_games.py [--seeds 12] [--rounds 30]
 
 Prints (1) the time of value iteration per game (joint Q at one weight, the 21-weight grid,
-level-1), (2) the time of a 30-round match of game D, cold (planning included, fresh
-process state) and warm (tables cached), against the issue's budget of 2 s, and (3) the
-mean per-round joint success of the full model and the two lesions in each game.
+level-1), (2) the time of a 30-round match of game D, cold (planning included: the match
+builds its own policy tables) and warm (tables built once and passed in), against a budget
+of 2 s, and (3) the mean per-round joint success of the full model and the two lesions in
+each game.
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ from ppl_ige.planning.markov_game import PlayerTask
 
 
 def best_of(fn, repeat=5):
+    """``(best, median)`` seconds of ``repeat`` calls of ``fn``."""
     times = []
     for _ in range(repeat):
         t = time.perf_counter()
@@ -32,6 +34,7 @@ def best_of(fn, repeat=5):
 
 
 def main():
+    """Print the three tables."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=12)
     parser.add_argument("--rounds", type=int, default=30)
@@ -49,13 +52,13 @@ def main():
 
     cold, cold_cpu = [], []
     for seed in range(5):
-        gg.policy_tables.cache_clear()
-        gg._PLAN_STORE.clear()
         t, c = time.perf_counter(), time.process_time()
-        gg.play_match("D", args.rounds, seed=seed)
+        gg.play_match("D", args.rounds, seed=seed)                  # builds its own tables
         cold.append(time.perf_counter() - t)
         cold_cpu.append(time.process_time() - c)
-    warm = [best_of(lambda s=s: gg.play_match("D", args.rounds, seed=s), repeat=1)[0] for s in range(20)]
+    tables_d = gg.PolicyTables(gg.make_game("D"), 4.0, 1)
+    warm = [best_of(lambda s=s: gg.play_match("D", args.rounds, seed=s, tables=tables_d), repeat=1)[0]
+            for s in range(20)]
     print(f"\n{args.rounds}-round match of game D: cold (planning included) median "
           f"{statistics.median(cold):.3f} s (max {max(cold):.3f}); warm median "
           f"{statistics.median(warm):.4f} s (max {max(warm):.4f}); budget 2 s")
@@ -64,10 +67,11 @@ def main():
     print(f"\nper-round joint success, mean over {args.seeds} seeded matches of {args.rounds} rounds")
     print(f"{'game':>4} {'kind':>12} {'full model':>11} {'only-coop':>10} {'only-compete':>13}")
     for name in "ABCD":
-        row = []
+        tables, row = gg.PolicyTables(gg.make_game(name), 4.0, 1), []
         for lesion in (None, "only-cooperate", "only-compete"):
-            row.append(np.mean([gg.play_match(name, args.rounds, seed=s, lesion=lesion).joint_success
-                                for s in range(args.seeds)]))
+            matches = [gg.play_match(name, args.rounds, seed=s, lesion=lesion, tables=tables)
+                       for s in range(args.seeds)]
+            row.append(np.mean([m.joint_success for m in matches]))
         print(f"{name:>4} {gg.GAME_KINDS[name]:>12} {row[0]:>11.3f} {row[1]:>10.3f} {row[2]:>13.3f}")
 
 

@@ -22,6 +22,11 @@ import numpy as np
 
 
 def skills(M, body):
+    """The five skills of the learning curves, as ``(label, task)`` pairs.
+
+    :param M: the ``ppl_ige.models.manipulation`` module.
+    :param body: the hand.
+    """
     return [
         ("hold spread", M.hold_task(body, "spread")),
         ("hold curl", M.hold_task(body, "curl")),
@@ -32,6 +37,11 @@ def skills(M, body):
 
 
 def reference_cost(body, task, warm_controls):
+    """iLQG on the true model, the reference optimum (derivatives at every step).
+
+    :param warm_controls: (T, nu) the learned controls, iLQG's second start.
+    :returns: ``(cold cost, warm cost, seconds of the cold run)``.
+    """
     from ppl_ige.planning.ilqg import ILQG
 
     with warnings.catch_warnings():
@@ -45,6 +55,11 @@ def reference_cost(body, task, warm_controls):
 
 
 def plot(results, path):
+    """Draw the learning curves (mean and the seeds' range) against the iLQG reference.
+
+    :param results: label -> ``{"costs": (seeds, iterations + 1), "reference": float}``.
+    :param path: the image file to write.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -76,6 +91,7 @@ def plot(results, path):
 
 
 def main(argv=None):
+    """Run the benchmark and print its table (see the module docstring for the options)."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--iterations", type=int, default=10)
     ap.add_argument("--samples", type=int, default=5)

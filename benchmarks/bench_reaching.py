@@ -2,10 +2,11 @@
 
     python benchmarks/bench_reaching.py [--repeats 20] [--no-experiment] [--no-cli]
 
-Prints: the 16 plans from cold; the EKF's per-plan precomputation; one new frame's posterior
-update over 16 targets; a whole 120-frame online inference after planning (fast path and
-enumeration of the Pyro model); the whole ``ppl-ige reach --json`` wall time and peak
-memory (fresh processes); the 80-trial experiment (settling frame, two-way ANOVA, recovery).
+Prints: the 16 plans from cold; the EKF's per-plan precomputation, its content key and a memo
+hit (``store=``); one new frame's posterior update over 16 targets; a whole 120-frame online
+inference after planning (fast path and enumeration of the Pyro model); the whole
+``ppl-ige reach --json`` wall time and peak memory (fresh processes); the 80-trial experiment
+(settling frame, two-way ANOVA, recovery).
 """
 
 from __future__ import annotations
@@ -25,7 +26,9 @@ import torch
 import ppl_ige as ige
 import ppl_ige.distributions.trajectory as trajectory
 from ppl_ige import goals as G
+from ppl_ige.distributions import precomputation_key
 from ppl_ige.models import reaching as R
+from ppl_ige.threads import torch_threads
 
 
 def median_time(fn, repeats):
@@ -49,14 +52,24 @@ def bench_inference(scene, repeats):
               f"iterations {plans.iterations.tolist()}")
         y = G.synthetic_observations(scene, 13, seed=0, plans=plans)
 
-        def precompute():
-            trajectory._PRECOMPUTED.clear()
-            trajectory.TrajectoryLikelihood(plans, scene.sensor, scene.motion_noise, frames=scene.frames)
+        args = (plans, scene.sensor, scene.motion_noise)
+
+        def precompute():                                   # no store: computed every time
+            trajectory.TrajectoryLikelihood(*args, frames=scene.frames)
 
         med, best = median_time(precompute, max(3, repeats // 4))
         print(f"EKF precomputation for 16 plans (nominal h, H, covariances, gains; once per plan set): "
               f"median {med * 1e3:.1f} ms, best {best * 1e3:.1f} ms")
-        track = trajectory.TrajectoryLikelihood(plans, scene.sensor, scene.motion_noise, frames=scene.frames)
+        arrays = [torch.as_tensor(getattr(plans, k)) for k in ("states", "A", "B", "gains")]
+        med_key, best_key = median_time(lambda: precomputation_key(*arrays, *args[1:], scene.frames), repeats)
+        memo: dict = {}
+        trajectory.TrajectoryLikelihood(*args, frames=scene.frames, store=memo)
+        med_hit, best_hit = median_time(
+            lambda: trajectory.TrajectoryLikelihood(*args, frames=scene.frames, store=memo), repeats)
+        print(f"its content key (fingerprint of the plans' states, A, B, gains, sensor, noise, frames): "
+              f"median {med_key * 1e3:.2f} ms, best {best_key * 1e3:.2f} ms ({100 * med_key / med:.0f}% of "
+              f"the precomputation); a memo hit (store=): median {med_hit * 1e3:.2f} ms")
+        track = trajectory.TrajectoryLikelihood(*args, frames=scene.frames)
         log_prior = torch.log(scene.goal_probs)
 
         per_frame = []
@@ -71,17 +84,16 @@ def bench_inference(scene, repeats):
               f"median {np.median(per_frame) * 1e6:.0f} us, "
               f"95th percentile {np.percentile(per_frame, 95) * 1e6:.0f} us")
 
-        med, best = median_time(lambda: G.online_posterior(scene, y, plans), repeats)
+        def online():
+            ll = track.log_likelihoods(y)
+            return torch.softmax(log_prior[:, None] + ll.cumsum(-1), 0).T
+
+        med, best = median_time(online, repeats)
         print(f"whole {scene.frames}-frame online inference after planning (fast path, EKF precomputed): "
               f"median {med * 1e3:.1f} ms, best {best * 1e3:.1f} ms")
-
-        def cold_online():
-            trajectory._PRECOMPUTED.clear()
-            G.online_posterior(scene, y, plans)
-
-        med, best = median_time(cold_online, max(3, repeats // 4))
-        print(f"whole {scene.frames}-frame online inference after planning, EKF precomputation included: "
-              f"median {med * 1e3:.1f} ms, best {best * 1e3:.1f} ms")
+        med, best = median_time(lambda: G.online_posterior(scene, y, plans), max(3, repeats // 4))
+        print(f"whole {scene.frames}-frame online inference after planning, EKF precomputation included "
+              f"(ppl_ige.goals.online_posterior): median {med * 1e3:.1f} ms, best {best * 1e3:.1f} ms")
         med, best = median_time(lambda: G.enumerated_posterior(scene, y), max(3, repeats // 2))
         print(f"whole {scene.frames}-frame inference by ppl_ige.inference.enumerate of the Pyro model "
               f"({scene.frames} sites, plans from the cache): median {med * 1e3:.1f} ms, "
@@ -137,11 +149,13 @@ def main():
     ap.add_argument("--cli-runs", type=int, default=3)
     ap.add_argument("--no-experiment", action="store_true")
     ap.add_argument("--no-cli", action="store_true")
+    ap.add_argument("--torch-threads", type=int, default=1, help="torch threads for the in-process figures")
     args = ap.parse_args()
     print(f"torch {torch.__version__}, {os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.1f}, "
-          f"torch threads {torch.get_num_threads()}")
+          f"torch threads {args.torch_threads} (ppl_ige.threads.torch_threads)")
     scene = R.ReachingScene.default()
-    bench_inference(scene, args.repeats)
+    with torch_threads(args.torch_threads):
+        bench_inference(scene, args.repeats)
     if not args.no_cli:
         bench_cli(args.cli_runs)
     if not args.no_experiment:

@@ -6,7 +6,7 @@ log-probability tensor over those dimensions. Two ways to contract them:
 
 * No dimension is recycled (no ``pyro.markov`` chain) and no plate: the log joint is the
   broadcast sum of all sites' log-probabilities, and the posterior after every step is a
-  running sum over the observed sites (one O(T) pass, DESIGN.md's sequential protocol).
+  running sum over the observed sites (one O(T) pass; docs/architecture.md, "Sequential models").
 * Otherwise (Markov chains, plates): Pyro's ``TraceEnum_ELBO`` contraction gives the exact
   marginals and log evidence; the posterior after step t is the same contraction with the
   observed sites after t masked out (O(T) contractions).

@@ -7,10 +7,10 @@ A population of N particles is one vectorized run of the model inside a
 ``-1 - max_plate_nesting``), as Pyro's ``vectorized_importance_weights`` does: every
 sample site then carries N values along that dimension, and every log-probability is a
 tensor with the particles on that dimension. The model must broadcast over a leading
-batch dimension (DESIGN.md's batching rule); the engine's primitives do.
+batch dimension (docs/architecture.md, "Batching"); the engine's primitives do.
 
-The model's steps are its observed sample sites in execution order (DESIGN.md's
-sequential protocol); ``pyro.deterministic`` sites are not steps.
+The model's steps are its observed sample sites in execution order (docs/architecture.md,
+"Sequential models"); ``pyro.deterministic`` sites are not steps.
 """
 
 from __future__ import annotations

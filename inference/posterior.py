@@ -2,8 +2,8 @@
 
 Enumeration fills exact marginals; importance sampling and SMC fill weighted samples
 (``samples``, ``log_weights``) from which the same marginals are estimated. For a
-sequential model (one observed site per step, DESIGN.md) each method also gives the
-posterior after every step and the running log evidence.
+sequential model (one observed site per step; docs/architecture.md, "Sequential models")
+each method also gives the posterior after every step and the running log evidence.
 """
 
 from __future__ import annotations

@@ -9,6 +9,9 @@ inside ``func``, so ``ppl-ige --help`` stays fast.
 Contract: bad input raises :class:`CliError` (or ``argparse`` rejects it); the command then
 exits with status 2 and a one-line message on stderr, never a traceback. ``--json`` prints
 one JSON object on stdout (:func:`print_json`), all or nothing.
+
+Every command runs with one torch intra-op thread (``ppl_ige.threads.torch_threads(1)``):
+the models' tensors are small, and there threads cost more than they give.
 """
 
 from __future__ import annotations
@@ -105,7 +108,10 @@ def main(argv=None) -> int:
         if getattr(args, "func", None) is None:
             parser.print_help()
             return 2
-        status = args.func(args)
+        from ppl_ige.threads import torch_threads
+
+        with torch_threads(1):
+            status = args.func(args)
     except CliError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 import sys
 
-from ..cli import CliError, add_command, print_json
+from ..cli import CliError, add_command, print_json, save_figure
 
 WORLD_NAMES = {"L": 0, "M": 1, "none": 2}
 DEFAULT_BETA = {1: 2.5, 2: 1.5}
@@ -64,58 +64,56 @@ def _check(args) -> float:
 
 def run(args) -> int:
     beta = _check(args)
-    if args.experiment == 2:
-        return _run_exp2(args, beta)
-    return _run_exp1(args, beta)
+    from ppl_ige.threads import torch_threads
+
+    with torch_threads(1):          # many small tensor ops: threads cost more than they give
+        if args.experiment == 2:
+            return _run_exp2(args, beta)
+        return _run_exp1(args, beta)
 
 
 def _run_exp2(args, beta: float) -> int:
+    from ppl_ige.models.btom.carts_experiment import run_experiment2
     from ppl_ige.models.btom.data import DataNotFound
-    from ppl_ige.models.btom.food_carts import exp2_posteriors
 
     ids = None if args.scenario is None else [args.scenario]
     try:
-        out = exp2_posteriors(beta, model=args.model, scenario_ids=ids, data_dir=args.data)
+        result = run_experiment2(beta, model=args.model, scenario_ids=ids, data_dir=args.data)
     except DataNotFound as e:
         raise CliError(str(e)) from None
     except (KeyError, ValueError) as e:
         raise CliError(str(e).strip("'\"")) from None
     if args.plot is not None:
         raise CliError("--plot draws Experiment 1 only")
-    scenarios = [{"id": int(s["id"]), "arrangements": [float(v) for v in s["arrangements"]]}
-                 for s in out["scenarios"]]
-    result = {"experiment": 2, "beta": beta, "model": args.model, "scenarios": scenarios,
-              "timing_s": out["timing_s"]}
     if args.json:
-        print_json(result)
+        print_json(result.to_json())
     else:
         print(f"Experiment 2 (food carts), model {args.model}, beta {beta}: P(arrangement w1..w6)")
-        for s in scenarios:
+        for s in result.scenarios:
             print(f"  scenario {s['id']:2d}: " + " ".join(f"{v:.3f}" for v in s["arrangements"]))
-        print(f"timing: plan {out['timing_s']['plan']:.2f} s, infer {out['timing_s']['infer']:.2f} s")
+        _print_timing(result)
     return 0
 
 
 def _run_exp1(args, beta: float) -> int:
-    import time
-
-    import ppl_ige as ige
-    from ppl_ige.models.btom import food_trucks as ft
+    from ppl_ige.models.btom import trucks_world as tw
     from ppl_ige.models.btom.data import DataNotFound, load_exp1
+    from ppl_ige.models.btom.trucks_experiment import run_experiment1
+    from ppl_ige.models.btom.trucks_world import TruckWorlds
 
     try:
         data = load_exp1(args.data)
-    except DataNotFound as e:
+    except (DataNotFound, ValueError) as e:
         raise CliError(str(e)) from None
-    scene = ft.FoodTruckScene.from_data(data)
+    body = TruckWorlds.from_stimuli(data.stimuli)
     world = None if args.world is None else WORLD_NAMES[args.world]
     try:
         if args.path is not None:
-            scenarios = [ft.scenario_from_path(scene.body, args.layout - 1, world, ft.parse_path(args.path))]
+            scenarios = [tw.scenario_from_path(body, args.layout - 1, world, tw.parse_path(args.path))]
         elif args.scenario is not None:
-            scenarios = [ft.stimulus_scenario(scene.body, data.scenario(args.scenario), world)]
+            scenarios = [tw.stimulus_scenario(body, data.scenario(args.scenario), world)]
         else:
-            scenarios = [ft.stimulus_scenario(scene.body, s, world) for s in data.scenarios]
+            scenarios = [tw.stimulus_scenario(body, s, world) for s in data.scenarios]
     except KeyError as e:
         raise CliError(str(e).strip("'\"")) from None
     except ValueError as e:
@@ -123,51 +121,34 @@ def _run_exp1(args, beta: float) -> int:
     if any(len(s.actions) == 0 for s in scenarios):
         raise CliError("a path needs at least one move")
     show_progress = not args.json and sys.stderr.isatty() and len(scenarios) > 1
-    import torch
-    from tqdm import tqdm
-
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)        # many small tensor ops: threads cost more than they give
-    try:
-        with ige.handlers.cache(store=ft.SHARED_PLANS), ft.lesion(args.model):
-            t0 = time.perf_counter()
-            plan = ige.plan(scene.body, scene.task, planner=ft.plan_food_trucks)
-            t1 = time.perf_counter()
-            results = [ft.forward_filter(scene, s, beta, plan=plan)
-                       for s in tqdm(scenarios, desc="scenarios", disable=not show_progress, file=sys.stderr)]
-            t2 = time.perf_counter()
-    finally:
-        torch.set_num_threads(threads)
-    rows = []
-    for s, r in zip(scenarios, results):
-        rows.append({"id": s.id, "desire": r.desire[-1].tolist(), "belief": r.belief[-1].tolist(),
-                     "online": {"desire": r.desire.tolist(), "belief": r.belief.tolist()}})
-    out = {"experiment": 1, "beta": beta, "model": args.model, "scenarios": rows,
-           "timing_s": {"plan": t1 - t0, "infer": t2 - t1}}
+    result = run_experiment1(beta, model=args.model, scenarios=scenarios, data=data, progress=show_progress)
     if args.plot is not None:
-        import matplotlib
+        from ppl_ige.models.btom.trucks_model import FoodTruckScene
+        from ppl_ige.models.btom.trucks_plots import plot_scenario
 
-        matplotlib.use("Agg")
-        from ppl_ige.models.btom.food_trucks_plots import plot_scenario
-
-        plot_scenario(scene, scenarios[0], results[0], title=_title(scenarios[0], args), path=args.plot)
+        save_figure(plot_scenario, args.plot, FoodTruckScene(body), scenarios[0], result.posteriors[0],
+                    title=_title(scenarios[0], args))
     if args.json:
-        print_json(out)
+        print_json(result.to_json())
         return 0
     print(f"Experiment 1 (food trucks), model {args.model}, beta {beta}")
     print("  id   desire K     L     M    belief L     M  none")
-    for row in rows:
+    for row in result.scenarios:
         d, b = row["desire"], row["belief"]
         print(f"  {row['id']:2d}        {d[0]:.2f}  {d[1]:.2f}  {d[2]:.2f}"
               f"         {b[0]:.2f}  {b[1]:.2f}  {b[2]:.2f}")
-    print(f"timing: plan {out['timing_s']['plan']:.2f} s, infer {out['timing_s']['infer']:.2f} s")
+    _print_timing(result)
     if args.plot is not None:
         print(f"plot saved to {args.plot}")
     return 0
 
 
+def _print_timing(result) -> None:
+    print(f"timing: plan {result.timing_s['plan']:.2f} s, infer {result.timing_s['infer']:.2f} s")
+
+
 def _title(scenario, args) -> str:
-    from ppl_ige.models.btom.food_trucks import WORLDS
+    from ppl_ige.models.btom.trucks_world import WORLDS
 
     what = f"scenario {scenario.id}" if args.path is None else "your path"
     return (f"{what}: layout {scenario.layout + 1}, hidden spot holds {WORLDS[scenario.world]}, "

@@ -6,6 +6,7 @@ scene classes convert to and from plain dicts and use these two functions for th
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import sys
 from importlib import resources
@@ -53,9 +54,32 @@ class JsonScene:
         return cls.from_dict(read_scene_json(path))
 
     @classmethod
+    def checked_fields(cls, d, required: tuple) -> dict:
+        """A copy of the scene dict ``d`` after checking its keys against the dataclass's fields.
+
+        :param required: the keys a file must give (the others have defaults).
+        :raises ValueError: not a dict, an unknown key (the known ones are listed), or a
+            missing required key.
+        """
+        if not isinstance(d, dict):
+            raise ValueError("scene: expected a JSON object")
+        known = {f.name for f in dataclasses.fields(cls) if f.init}
+        unknown = sorted(set(d) - known)
+        if unknown:
+            raise ValueError(f"scene: unknown keys {unknown}; known keys are {sorted(known)}")
+        missing = sorted(k for k in required if k not in d)
+        if missing:
+            raise ValueError(f"scene: missing keys {missing}")
+        return dict(d)
+
+    @classmethod
     def load(cls, path):
         """Read a scene from a JSON file (the format of ``to_dict``)."""
         return cls.from_dict(read_scene_json(path))
+
+    def cache_key(self):
+        """The scene's JSON, keys sorted: two scenes with the same data are the same scene."""
+        return json.dumps(self.to_dict(), sort_keys=True)
 
     def save(self, path) -> None:
         """Write the scene as JSON."""

@@ -13,21 +13,22 @@ Two skills, each a quadratic cost on ``z = [x; u]`` (:class:`ppl_ige.planning.ta
 
 :func:`goal_tasks` gives a skill's candidate goals and their tasks, :func:`tracking_sensor`
 observes the fingertips and the cylinder's rim, :func:`demonstrate` runs a learned skill on
-the real physics and observes it, and :func:`manipulation_observer` / :func:`infer_goal`
-read the goal back from the observed frames (the EKF likelihood over each candidate's
-learned closed loop, exact enumeration).
+the real physics and observes it, and :class:`SkillGoals` is the observer's goal scene:
+with :func:`ppl_ige.goals.goal_model` (the one goal-inference program) it reads the goal
+back from the observed frames (the EKF likelihood over each candidate's learned closed
+loop); :func:`infer_goal` enumerates it.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
-import pyro
-import pyro.distributions as dist
 import torch
-from pyro import poutine
 
 import ppl_ige as ige
-from ppl_ige.distributions.trajectory import MotionNoise, Sensor, TrajectoryLikelihood
+from ppl_ige.distributions import MotionNoise, Sensor
+from ppl_ige.goals import DiscreteGoals, goal_model
 from ppl_ige.physics.hand import ManipulationBody
 from ppl_ige.planning.plans import stack_plans
 from ppl_ige.planning.tasks import QuadraticTask
@@ -42,7 +43,7 @@ __all__ = [
     "tracking_sensor",
     "DEFAULT_MOTION_NOISE",
     "demonstrate",
-    "manipulation_observer",
+    "SkillGoals",
     "infer_goal",
 ]
 
@@ -226,53 +227,67 @@ def demonstrate(body: ManipulationBody, plan, sensor: Sensor, seed=None, stochas
     return X, y
 
 
-def manipulation_observer(
-    body, tasks, planner, sensor, observed, noise: MotionNoise = DEFAULT_MOTION_NOISE, prior=None
-):
-    """The observer's model: a goal among ``tasks``, the skill ``ige.plan`` learns (or plans)
-    for it, and the observed frames scored by the EKF over that skill's closed loop.
+@dataclass(eq=False)
+class SkillGoals(DiscreteGoals):
+    """The observer's goal scene: which of a skill's candidate goals is the hand pursuing?
 
-    ``goal ~ Categorical(prior)``; for each frame t ``y_t ~ p(y_t | y_{0:t-1}, plan_goal)``
-    (:class:`TrajectoryLikelihood`, one site ``frame_t``; docs/architecture.md, "Sequential
-    models"). Plans come from the ``plan`` primitive, so ``ige.handlers.cache`` memoizes
-    them across runs.
+    ``goal ~ Categorical(prior)``; its plan is the skill ``ige.plan`` learns (or plans) for the
+    goal's task (so ``ige.handlers.cache`` memoizes it across runs); each observed frame is
+    scored by the EKF over that skill's closed loop (:func:`ppl_ige.goals.goal_model`, one
+    site ``frame_t`` per frame).
 
     :param body: the hand.
-    :param tasks: the K candidate goals' tasks.
-    :param planner: the planner of every candidate's skill.
-    :param sensor: the observation model.
-    :param observed: (n, m) observed frames, n <= T+1.
+    :param tasks: the K candidate goals' tasks (:func:`goal_tasks`).
+    :param planner: the planner of every candidate's skill (learned local models, or iLQG).
+    :param sensor: the observation model (:func:`tracking_sensor`).
     :param noise: the motion noise the observer's filter assumes.
     :param prior: (K,) goal probabilities, default uniform.
-    :returns: the goal index (the enumerated goals under enumeration).
     """
-    plans = stack_plans([ige.plan(body, task, planner=planner) for task in tasks])
-    track = TrajectoryLikelihood(plans, sensor, noise, frames=len(observed))
-    K = len(tasks)
-    probs = (
-        torch.full((K,), 1.0 / K, dtype=torch.float64)
-        if prior is None
-        else torch.as_tensor(prior, dtype=torch.float64)
-    )
-    goal = pyro.sample("goal", dist.Categorical(logits=probs.log()))
-    for t, frame in enumerate(track.steps(observed)):
-        pred = frame.predictive
-        with poutine.mask(mask=frame.seen):
-            pyro.sample(
-                f"frame_{t}",
-                dist.MultivariateNormal(pred.loc[goal], scale_tril=pred.scale_tril[goal]),
-                obs=frame.y,
-            )
-    return goal
+
+    body: ManipulationBody
+    tasks: list
+    planner: object
+    sensor: Sensor
+    noise: MotionNoise = DEFAULT_MOTION_NOISE
+    prior: object = None
+
+    observation_name = "frame"
+    frames = None
+
+    @property
+    def goal_probs(self) -> torch.Tensor:
+        K = len(self.tasks)
+        if self.prior is None:
+            return torch.full((K,), 1.0 / K, dtype=torch.float64)
+        return torch.as_tensor(self.prior, dtype=torch.float64)
+
+    @property
+    def motion_noise(self) -> MotionNoise:
+        return self.noise
+
+    @property
+    def control_noise_std(self):
+        return self.noise.control_std
+
+    def task(self, goal) -> QuadraticTask:
+        """The task of candidate ``goal`` (an index)."""
+        return self.tasks[int(goal)]
+
+    def plan(self, goal):
+        """The candidates' skills (one ``ige.plan`` each, stacked on a goal axis), indexed by ``goal``."""
+        skills = stack_plans([ige.plan(self.body, task, planner=self.planner) for task in self.tasks])
+        return skills[torch.as_tensor(goal).long().numpy()]
 
 
 def infer_goal(body, tasks, planner, sensor, observed, noise: MotionNoise = DEFAULT_MOTION_NOISE, prior=None):
-    """The exact posterior over ``tasks`` given ``observed`` frames, by enumeration of
-    :func:`manipulation_observer` (the same arguments).
+    """The exact posterior over ``tasks`` given ``observed`` frames: enumeration of
+    :func:`ppl_ige.goals.goal_model` over :class:`SkillGoals` (the same arguments).
 
+    :param observed: (n, m) observed frames, n <= T+1.
     :returns: a :class:`ppl_ige.inference.Posterior` with ``probs("goal")`` (K,) and
         ``step_probs("goal")`` (n, K).
     """
     from ppl_ige.inference import enumerate as enumerate_posterior
 
-    return enumerate_posterior(manipulation_observer, body, tasks, planner, sensor, observed, noise, prior)
+    scene = SkillGoals(body, tasks, planner, sensor, noise, prior)
+    return enumerate_posterior(goal_model, scene, observed, max_plate_nesting=0)

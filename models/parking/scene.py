@@ -21,7 +21,6 @@ t = 0 .. frames-1.
 from __future__ import annotations
 
 import dataclasses
-import json
 from dataclasses import dataclass, field
 from typing import ClassVar
 
@@ -149,16 +148,7 @@ class ParkingScene(DiscreteGoals, JsonScene):
 
     @classmethod
     def from_dict(cls, d: dict) -> "ParkingScene":
-        if not isinstance(d, dict):
-            raise ValueError("scene: expected a JSON object")
-        known = {f.name for f in dataclasses.fields(cls) if f.init}
-        unknown = sorted(set(d) - known)
-        if unknown:
-            raise ValueError(f"scene: unknown keys {unknown}; known keys are {sorted(known)}")
-        missing = sorted(k for k in ("spots", "car_start") if k not in d)
-        if missing:
-            raise ValueError(f"scene: missing keys {missing}")
-        d = dict(d)
+        d = cls.checked_fields(d, required=("spots", "car_start"))
         try:
             if "car" in d:
                 d["car"] = CarDescription.from_dict(d["car"])
@@ -167,9 +157,6 @@ class ParkingScene(DiscreteGoals, JsonScene):
             return cls(**d)
         except (TypeError, KeyError, AttributeError) as e:
             raise ValueError(f"scene: malformed entry: {e}") from None
-
-    def cache_key(self):
-        return json.dumps(self.to_dict(), sort_keys=True)
 
     # --- the model's ingredients --------------------------------------------------------------
 

@@ -96,6 +96,10 @@ class ScaledSensor:
         out = torch.as_tensor(fn(distinct.reshape(-1, *states.shape[-2:])), dtype=torch.float64)[inverse]
         return out.reshape(*batch, *out.shape[1:])
 
+    def cache_key(self):
+        """The base sensor's key and the scaled covariance (so the EKF's memo tells scales apart)."""
+        return ("ScaledSensor", self.base.cache_key(), self.covariance)
+
     def observe(self, states):
         return self._distinct(self.base.observe, states)
 

@@ -17,7 +17,6 @@ frames plans a horizon of 119 steps of ``dt`` seconds from the start pose.
 from __future__ import annotations
 
 import dataclasses
-import json
 from dataclasses import dataclass, field
 from typing import ClassVar
 
@@ -166,16 +165,7 @@ class ReachingScene(DiscreteGoals, JsonScene):
 
     @classmethod
     def from_dict(cls, d: dict) -> "ReachingScene":
-        if not isinstance(d, dict):
-            raise ValueError("scene: expected a JSON object")
-        known = {f.name for f in dataclasses.fields(cls) if f.init}
-        unknown = sorted(set(d) - known)
-        if unknown:
-            raise ValueError(f"scene: unknown keys {unknown}; known keys are {sorted(known)}")
-        missing = sorted(k for k in ("table_height", "targets", "arm", "start_pose") if k not in d)
-        if missing:
-            raise ValueError(f"scene: missing keys {missing}")
-        d = dict(d)
+        d = cls.checked_fields(d, required=("table_height", "targets", "arm", "start_pose"))
         try:
             d["arm"] = ArmDescription.from_dict(d["arm"])
         except (TypeError, KeyError, ValueError, AttributeError) as e:
@@ -184,9 +174,6 @@ class ReachingScene(DiscreteGoals, JsonScene):
             return cls(**d)
         except TypeError as e:
             raise ValueError(f"scene: a value has the wrong type ({e})") from None
-
-    def cache_key(self):
-        return json.dumps(self.to_dict(), sort_keys=True)
 
     # --- the model's ingredients --------------------------------------------------------------
 

@@ -6,7 +6,11 @@ covariances and Kalman gains do not depend on the observations
 holds them for one (plan, sensor, noise, frames), and :func:`precompute` builds one or
 serves it from a store the caller owns, keyed by content (:func:`precomputation_key`), so
 two equal plans built separately share one precomputation and a changed plan never
-reads another's.
+reads another's. Without a store it is built by :data:`ekf_precomputation`, an effectful
+operation of type ``"ekf_precomputation"``: under ``ppl_ige.handlers.cache()`` (which
+memoizes it by default, keyed by the same content) a model that scores the same plans
+again, frame after frame or run after run, computes it once; with no handler it is
+computed and nothing is kept.
 """
 
 from __future__ import annotations
@@ -16,12 +20,14 @@ from typing import MutableMapping, NamedTuple
 
 import numpy as np
 import torch
+from pyro.poutine.runtime import effectful
 
 from ..handlers.fingerprint import fingerprint
 from .sensors import DTYPE, MotionNoise, diagonal_covariance
 
 __all__ = [
-    "Precomputation", "Schedule", "precompute", "precomputation_key", "symmetrized", "gaussian_log_density",
+    "Precomputation", "Schedule", "precompute", "precomputation_key", "ekf_precomputation", "symmetrized",
+    "gaussian_log_density",
 ]
 
 _MAX_SCHEDULES = 64  # patterns of lost frames one precomputation keeps
@@ -212,13 +218,24 @@ def precompute(X, A, B, K, sensor, noise: MotionNoise, frames: int,
     :param noise: the motion noise.
     :param frames: the number of observed frames.
     :param store: a mapping the caller owns (a dict, or ``ppl_ige.handlers.cache``'s
-        ``.store``), read and written under the content key; None: compute, keep nothing.
+        ``.store``), read and written under the content key; None: :data:`ekf_precomputation`
+        (memoized by an active ``cache`` handler, else computed and not kept).
     :returns: the precomputation.
     """
     if store is None:
-        return Precomputation(X, A, B, K, sensor, noise, frames)
+        return ekf_precomputation(X, A, B, K, sensor, noise, frames)
     key = precomputation_key(X, A, B, K, sensor, noise, frames)
     hit = store.get(key)
     if hit is None:
         hit = store[key] = Precomputation(X, A, B, K, sensor, noise, frames)
     return hit
+
+
+def _build_precomputation(X, A, B, K, sensor, noise: MotionNoise, frames: int) -> Precomputation:
+    """Build a :class:`Precomputation` (the default implementation of :data:`ekf_precomputation`)."""
+    return Precomputation(X, A, B, K, sensor, noise, frames)
+
+
+ekf_precomputation = effectful(_build_precomputation, type="ekf_precomputation")
+"""The EKF's observation-independent precomputation as an effect (arguments of :class:`Precomputation`):
+``ppl_ige.handlers.cache`` memoizes it by the content of its arguments."""

@@ -1,10 +1,13 @@
-"""``cache``: memoize primitive calls (plans by default)."""
+"""``cache``: memoize primitive calls (plans and the EKF's precomputations by default)."""
 
 from __future__ import annotations
 
 from pyro.poutine.messenger import Messenger
 
 from .fingerprint import fingerprint
+
+DEFAULT_TYPES = ("plan", "ekf_precomputation")
+"""What ``cache()`` memoizes unless told otherwise."""
 
 
 class Memoized:
@@ -31,10 +34,11 @@ class Memoized:
     def __call__(self, *args, **kwargs):
         m = self.messenger
         key = fingerprint((self.type, self.implementation, args, kwargs))
+        counts = m.counts[self.type]
         if key in m.store:
-            m.hits += 1
+            counts["hits"] += 1
             return m.store[key]
-        m.misses += 1
+        counts["misses"] += 1
         value = self.fn(*args, **kwargs)
         m.store[key] = value
         return value
@@ -44,32 +48,47 @@ class CacheMessenger(Messenger):
     """Memoize the messages of the given primitive types.
 
     A plan is computed once per (body, task, start, planner) and reused across frames,
-    trials and inference runs. The key names the implementation that runs, so a lesioned
+    trials and inference runs; so is the trajectory likelihood's observation-independent
+    precomputation (``"ekf_precomputation"``, keyed by the plan's arrays, the sensor, the
+    noise and the frames: :mod:`ppl_ige.distributions.precompute`). The store is the
+    caller's: nothing is kept once the handler and its store are gone. The key names the
+    implementation that runs, so a lesioned
     model (``replace``) never reads the full model's entries, whichever of the two handlers
     is outside. The store is a plain dict (``.store``) that may be shared between handlers::
 
         with ige.handlers.cache() as c:
             posterior = enumerate(reaching, scene, frames)   # plans 16 targets
             posterior = enumerate(reaching, scene, frames)   # reuses them
-        c.hits, c.misses                                     # -> 1, 1
+        c.counts["plan"]                                     # -> {"hits": 1, "misses": 1}
+
+    ``hits`` and ``misses`` count every memoized call; ``counts`` splits them by type.
 
     :param types: the message types to memoize.
     :param store: an existing dict to read and write (default: a new one).
     """
 
-    def __init__(self, types=("plan",), store: dict | None = None):
+    def __init__(self, types=DEFAULT_TYPES, store: dict | None = None):
         super().__init__()
         self.types = tuple(types)
         self.store = {} if store is None else store
-        self.hits = 0
-        self.misses = 0
+        self.counts = {t: {"hits": 0, "misses": 0} for t in self.types}
+
+    @property
+    def hits(self) -> int:
+        """Calls served from the store, all types."""
+        return sum(c["hits"] for c in self.counts.values())
+
+    @property
+    def misses(self) -> int:
+        """Calls computed and stored, all types."""
+        return sum(c["misses"] for c in self.counts.values())
 
     def _process_message(self, msg):
         if msg["type"] in self.types and not msg["done"]:
             msg["fn"] = Memoized(self, msg["type"], msg["fn"])
 
 
-def cache(fn=None, types=("plan",), store=None):
+def cache(fn=None, types=DEFAULT_TYPES, store=None):
     """Memoize primitive calls; see :class:`CacheMessenger`. Usable as a context manager
     (``with cache():``) or around a model (``cache(model)``)."""
     msngr = CacheMessenger(types=types, store=store)

@@ -1,9 +1,10 @@
 """Stable fingerprints of a primitive call, used as cache keys.
 
 A key names the implementation that ran and every argument it ran on, so that a plan
-computed under one model is never served to a lesioned one (docs/architecture.md,
-Handlers). Arrays are hashed in place (no copy) with SHA-256, which CPUs accelerate: a
-key over a 16-goal plan's arrays (4.6 MB) costs a few milliseconds.
+computed under one model is never served to a lesioned one (docs/architecture.md, "The
+one idea: primitives are Pyro effects"). Arrays are hashed in place (no copy) with
+SHA-256, which CPUs accelerate: a key over a 16-goal plan's arrays (4.6 MB) costs a few
+milliseconds.
 """
 
 from __future__ import annotations

@@ -69,6 +69,10 @@ class ArmDescription:
     command: joint ``i`` receives ``gear[i] * u_i`` N m (over gravity compensation), so a
     control cost ``|u|^2`` weighs each joint's torque relative to its strength (and keeps
     ``Q_uu`` well scaled for iLQG's regularization).
+
+    ``frames`` is the number of observed frames of a reach (states x_0 .. x_{frames-1}), so
+    the body's planning horizon is ``frames - 1`` control steps of ``timestep * frame_skip``
+    seconds (docs/architecture.md, Frames and horizons).
     """
 
     shoulder: tuple = (0.0, 0.18, 1.05)

@@ -56,7 +56,7 @@ class CarDescription:
     :param steer_damping: ``k_d`` of the steering servo (N·m per rad/s).
     :param steer_armature: reflected inertia of the steering column (kg·m²).
     :param tire_damping: lateral tyre damping ``c`` (N per m/s).
-    :param timestep: MuJoCo time step = one frame (s).
+    :param timestep: MuJoCo time step = one control step (s).
     """
 
     length: float = 4.4
@@ -165,7 +165,8 @@ def car_body(car: CarDescription = CarDescription(), start=None, horizon: int = 
 
     :param start: initial state ``[x, y, yaw, steer, ẋ, ẏ, yaw_rate, steer_rate]`` (default: at
         rest at the origin, facing +x).
-    :param horizon: default planning horizon, in control steps of ``car.timestep`` seconds.
+    :param horizon: default planning horizon T, in control steps of ``car.timestep`` seconds (a
+        plan has T + 1 states).
     :param planner: the body's default planner (default: ``ppl_ige.planning.ilqg.ILQG()``).
     """
     from .world import Body

@@ -38,20 +38,15 @@ def _transform(pos, quat=(1.0, 0.0, 0.0, 0.0), dtype=torch.float64) -> tf.Transf
 class Kinematics:
     """Positions and Jacobians of a model's tracked sites as torch functions of ``qpos``.
 
-    Parameters
-    ----------
-    model : mujoco.MjModel
-        A model whose joints are hinges or slides (so ``nq == nv``), each with a name.
-    sites : sequence of str
-        The tracked sites, in the order ``forward`` returns them.
-    dtype : torch.dtype
-        float64 by default, so positions agree with MuJoCo to ~1e-12 m.
-
     ``forward(q)`` maps ``q`` of shape ``(..., nq)`` (MuJoCo's qpos order) to site
     positions ``(..., n_sites, 3)``; ``jacobian(q)`` gives ``d p / d q`` of shape
     ``(..., n_sites, 3, nq)``, the geometric Jacobian (``mj_jacSite``'s translational
     part): ``axis x (p_site - anchor)`` for a hinge that is an ancestor of the site,
     ``axis`` for a slide, zero otherwise.
+
+    :param model: a model whose joints are hinges or slides (so ``nq == nv``), each with a name.
+    :param sites: the tracked sites, in the order ``forward`` returns them.
+    :param dtype: float64 by default, so positions agree with MuJoCo to ~1e-12 m.
     """
 
     def __init__(self, model: mujoco.MjModel, sites, dtype=torch.float64):

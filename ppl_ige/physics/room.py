@@ -10,7 +10,14 @@ __all__ = ["room_body"]
 
 
 def room_body(horizon: int = 40, dt: float = 0.05, damping: float = 2.0) -> Body:
-    """The room and a 1 kg puck at its near wall's centre, on slide joints x and y, pushed by motors."""
+    """The room and a 1 kg puck at its near wall's centre, on slide joints x and y, pushed by motors.
+
+    :param horizon: the body's planning horizon T, in control steps of ``dt`` seconds (a plan
+        has T + 1 states).
+    :param dt: the time step (s), one control step.
+    :param damping: the slide joints' damping (N s / m).
+    :returns: the :class:`~ppl_ige.physics.world.Body`, tracking the site ``"puck"``.
+    """
     spec = mujoco.MjSpec()
     spec.option.gravity = [0.0, 0.0, 0.0]
     spec.option.timestep = dt

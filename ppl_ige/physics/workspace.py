@@ -3,7 +3,7 @@
 A :class:`~ppl_ige.physics.world.Body` is constant; each body owns one :class:`Workspace`
 (one ``MjData`` per thread, a few ``mujoco.batch.Batch`` sizes, the ``MjData`` of its
 rollout threads), so one body can be shared across threads and plans (MuJoCo's
-MjModel/MjData split; docs/architecture.md, Bodies). The thread pools are a process-wide
+MjModel/MjData split; docs/architecture.md, State). The thread pools are a process-wide
 resource, one per thread count, shared by every body.
 """
 

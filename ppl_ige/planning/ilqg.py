@@ -5,8 +5,8 @@ Each iteration, for every goal still improving:
 1. derivatives: ``A_t, B_t`` by ``mujoco.mjd_transitionFD`` on a thread pool, every
    ``derivative_skip`` steps and interpolated in between (MuJoCo MPC); cost derivatives
    from the task (Gauss-Newton);
-2. backward pass, vectorized over goals with batched numpy linear algebra (see
-   :func:`backward_pass`): ``Q_x = l_x + A^T V_x``, ``Q_u = l_u + B^T V_x``,
+2. backward pass, vectorized over goals with batched numpy linear algebra
+   (:func:`~ppl_ige.planning.backward.backward_pass`): ``Q_x = l_x + A^T V_x``, ``Q_u = l_u + B^T V_x``,
    ``Q_xx = l_xx + A^T V_xx A``, ``Q_uu = l_uu + B^T V_xx B``, ``Q_ux = l_ux + B^T V_xx A``;
    ``k = -(Q_uu + \\lambda I)^{-1} Q_u``, ``K = -(Q_uu + \\lambda I)^{-1} Q_ux``;
    ``V_x = Q_x + K^T Q_uu k + K^T Q_u + Q_ux^T k``,
@@ -23,7 +23,8 @@ Each iteration, for every goal still improving:
 
 After convergence the dynamics are linearized once more around the final nominal and a
 last backward pass (``lambda = 0``) gives the feedback gains, so ``A``, ``B`` and ``K`` in
-the :class:`Plan` describe the same trajectory (what an EKF over the closed loop needs).
+the :class:`~ppl_ige.planning.plan.Plan` describe the same trajectory (what an EKF over the
+closed loop needs).
 """
 
 from __future__ import annotations
@@ -31,142 +32,14 @@ from __future__ import annotations
 import dataclasses
 import time
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
+from .backward import backward_pass
+from .plan import Plan
+
 __all__ = ["ILQG", "Plan", "backward_pass"]
-
-
-@dataclass
-class Plan:
-    """A locally optimal closed-loop plan, batched over goals.
-
-    The policy is ``u_t = controls_t + gains_t (x_t - states_t)``.
-
-    Attributes (numpy float64; ``*b`` is the task's batch shape)
-    ----------
-    states (*b, T+1, nx), controls (*b, T, nu), gains (*b, T, nu, nx)
-    A (*b, T, nx, nx), B (*b, T, nx, nu) : dynamics linearized around the nominal
-    cost (*b,), iterations (*b,) int, converged (*b,) bool, final_error (*b,) metres
-    dt : seconds per frame
-    timing : seconds spent per phase (not part of the cache key)
-    """
-
-    states: np.ndarray
-    controls: np.ndarray
-    gains: np.ndarray
-    A: np.ndarray
-    B: np.ndarray
-    cost: np.ndarray
-    iterations: np.ndarray
-    converged: np.ndarray
-    final_error: np.ndarray
-    dt: float
-    timing: dict = field(default_factory=dict, compare=False, repr=False)
-
-    _ARRAYS = ("states", "controls", "gains", "A", "B", "cost", "iterations", "converged", "final_error")
-
-    @property
-    def batch_shape(self) -> tuple:
-        return self.controls.shape[:-2]
-
-    @property
-    def horizon(self) -> int:
-        return self.controls.shape[-2]
-
-    def __getitem__(self, index) -> "Plan":
-        """The plan of a sub-batch of goals (numpy indexing over the batch dims)."""
-        if not self.batch_shape:
-            raise IndexError("this plan has no batch dimensions to index")
-        index = index if isinstance(index, tuple) else (index,)
-        if len(index) > len(self.batch_shape):
-            raise IndexError(f"too many indices for a plan with batch shape {self.batch_shape}")
-        return dataclasses.replace(self, **{k: getattr(self, k)[index] for k in self._ARRAYS})
-
-    def cache_key(self):
-        return ("Plan", self.dt) + tuple(np.ascontiguousarray(getattr(self, k)) for k in self._ARRAYS)
-
-
-def backward_pass(A, B, lx, lu, lxx, luu, lux, lam, regularization="control", check=True):
-    """The iLQG backward pass, vectorized over a batch of N problems.
-
-    ``A (N,T,nx,nx)``, ``B (N,T,nx,nu)``; cost derivatives ``lx (N,T+1,nx)``, ``lu (N,T,nu)``,
-    ``lxx (N,T+1,nx,nx)``, ``luu (N,T,nu,nu)``, ``lux (N,T,nu,nx)``; ``lam (N,)`` the
-    Levenberg-Marquardt parameter: ``regularization="control"`` solves with
-    ``Q_uu + lam I`` (Tassa's iLQG.m, regType 1), ``"state"`` with ``V_xx + lam I`` in the
-    gains' ``Q_uu`` and ``Q_ux`` (Tassa, Erez & Todorov 2012); the value update
-    uses the unregularized ``Q`` (iLQG.m).
-
-    Each step works on the quadratic form over ``z = [dx; 1; du]``,
-    ``H = l_H + F^T V F`` with ``F = [[A, 0, B], [0, 1, 0]]`` and
-    ``V = [[V_xx, V_x], [V_x^T, .]]``, whose blocks are ``Q_xx, Q_x, Q_ux, Q_u, Q_uu``;
-    ``[K k] = -(Q_uu + reg)^{-1} [Q_ux Q_u]`` and ``V = M^T H M`` with
-    ``M = [[I, 0], [0, 1], [K, k]]`` (Tassa's ``V_x``, ``V_xx`` updates in one product).
-    ``check=False`` skips the positive-definiteness test (safe for Gauss-Newton costs
-    with ``l_uu > 0``, where every ``Q_uu`` is positive definite).
-
-    Returns ``k (N,T,nu)``, ``K (N,T,nu,nx)``, ``dV (N,2)`` (the expected reduction is
-    ``-alpha dV_1 - alpha^2 dV_2``) and ``ok (N,)``, False where some ``Q_uu + reg`` was
-    not positive definite.
-    """
-    N, T, nx, nu = B.shape
-    na = nx + 1
-    nz = na + nu
-    F = np.zeros((N, T, na, nz))
-    F[:, :, :nx, :nx] = A
-    F[:, :, :nx, na:] = B
-    F[:, :, nx, nx] = 1.0
-    FT = np.swapaxes(F, -1, -2)
-    lH = np.zeros((N, T, nz, nz))
-    lH[:, :, :nx, :nx] = lxx[:, :T]
-    lH[:, :, na:, :nx] = lux
-    lH[:, :, :nx, na:] = np.swapaxes(lux, -1, -2)
-    lH[:, :, na:, na:] = luu
-    lH[:, :, nx, :nx] = lx[:, :T]
-    lH[:, :, :nx, nx] = lx[:, :T]
-    lH[:, :, nx, na:] = lu
-    lH[:, :, na:, nx] = lu
-    if regularization == "control":
-        reg_uu = np.broadcast_to((lam[:, None, None] * np.eye(nu))[:, None], (N, T, nu, nu))
-        reg_ux = None
-    elif regularization == "state":
-        BT = np.swapaxes(B, -1, -2)
-        reg_uu = lam[:, None, None, None] * (BT @ B)
-        reg_ux = np.zeros((N, T, nu, na))
-        reg_ux[..., :nx] = lam[:, None, None, None] * (BT @ A)
-    else:
-        raise ValueError(f"regularization must be 'control' or 'state', got {regularization!r}")
-    Kk = np.empty((N, T, nu, na))
-    Qu_uu = np.empty((N, T, nu, 1 + nu))
-    ok = np.ones(N, dtype=bool)
-    M = np.zeros((N, nz, na))
-    M[:, :na, :] = np.eye(na)
-    MT = np.swapaxes(M, -1, -2)
-    V = np.zeros((N, na, na))
-    V[:, :nx, :nx] = lxx[:, T]
-    V[:, :nx, nx] = V[:, nx, :nx] = lx[:, T]
-    for t in range(T - 1, -1, -1):
-        H = lH[:, t] + FT[:, t] @ V @ F[:, t]
-        Quu_r = H[:, na:, na:] + reg_uu[:, t]
-        if check:
-            try:
-                np.linalg.cholesky(Quu_r)
-            except np.linalg.LinAlgError:
-                bad = np.linalg.eigvalsh(Quu_r)[:, 0] <= 0
-                ok &= ~bad
-                Quu_r = np.where(bad[:, None, None], np.eye(nu), Quu_r)
-        rhs = H[:, na:, :na] if reg_ux is None else H[:, na:, :na] + reg_ux[:, t]
-        np.negative(np.linalg.inv(Quu_r) @ rhs, out=M[:, na:, :])  # inv: 6x6 SPD, faster than solve
-        Kk[:, t] = M[:, na:, :]
-        Qu_uu[:, t] = H[:, na:, nx:]
-        V = MT @ H @ M
-        V += np.swapaxes(V, -1, -2)
-        V *= 0.5
-    K, k = Kk[..., :nx], Kk[..., nx]
-    Qu, Quu = Qu_uu[..., 0], Qu_uu[..., 1:]
-    dV = np.stack([np.einsum("nti,nti->n", k, Qu), 0.5 * np.einsum("nti,ntij,ntj->n", k, Quu, k)], axis=-1)
-    return k, K, dV, ok
 
 
 def _as_plan_controls(warm, batch, T, nu):
@@ -180,24 +53,28 @@ def _as_plan_controls(warm, batch, T, nu):
 class ILQG:
     """iLQG planner: ``ILQG(...)(body, task, start=None, warm_start=None, horizon=None) -> Plan``.
 
-    Parameters (defaults after Tassa's iLQG.m)
-    ----------
-    max_iterations : int
-    tol_fun : float            stop when an accepted cost reduction is below this
-    tol_grad : float           stop when the relative feed-forward step is below this (with lambda < 1e-5)
-    lambda_init, lambda_factor, lambda_min, lambda_max : float   Levenberg-Marquardt schedule
-    alphas : tuple             line-search step sizes, largest first
-    z_min : float              minimum ratio of actual to expected reduction
-    derivative_skip : int      compute A, B every k steps during the iterations, interpolate in between
-    final_derivative_skip : int  the same for the plan's A, B (around the final nominal), which an
-                               EKF uses: every 4 steps keeps them within ~1% of every-step derivatives
-    threads : int or None      finite-difference threads (default: the body's)
-    warm_start : "neighbour" (default) or "none"
-        "neighbour": with several goals, plan the goal nearest their centroid first, then
-        start every other goal from the controls of the nearest planned goal.
-    regularization : "control" (Q_uu + lambda I, default) or "state" (V_xx + lambda I)
-    fd_eps : float             finite-difference step
-    warn : bool                warn about goals that did not converge
+    Defaults after Tassa's iLQG.m (Tassa, Erez & Todorov 2012).
+
+    :param max_iterations: at most this many iterations per goal.
+    :param tol_fun: stop when an accepted cost reduction is below this.
+    :param tol_grad: stop when the relative feed-forward step is below this (with lambda < 1e-5).
+    :param lambda_init: initial Levenberg-Marquardt parameter.
+    :param lambda_factor: its growth factor ``f``.
+    :param lambda_min: below this lambda is set to 0.
+    :param lambda_max: give a goal up above this.
+    :param alphas: line-search step sizes, largest first.
+    :param z_min: minimum ratio of actual to expected reduction.
+    :param derivative_skip: compute A, B every k steps during the iterations, interpolate in between.
+    :param final_derivative_skip: the same for the plan's A, B (around the final nominal), which an
+        EKF uses: every 4 steps keeps them within ~1% of every-step derivatives.
+    :param threads: finite-difference threads (default: the body's).
+    :param warm_start: ``"neighbour"`` (default): with several goals, plan the goal nearest their
+        centroid first, then start every other goal from the controls of the nearest planned
+        goal; ``"none"``: every goal from controls that hold the start still.
+    :param regularization: ``"control"`` (``Q_uu + lambda I``, default) or ``"state"``
+        (``V_xx + lambda I``).
+    :param fd_eps: finite-difference step.
+    :param warn: warn about goals that did not converge.
     """
 
     max_iterations: int = 100
@@ -231,10 +108,20 @@ class ILQG:
             raise ValueError(f"max_iterations must be >= 1, got {self.max_iterations}")
 
     def cache_key(self):
+        """:returns: the planner's settings, for :func:`ppl_ige.handlers.fingerprint`."""
         return ("ILQG",) + tuple(getattr(self, f.name) for f in dataclasses.fields(self))
 
     # ------------------------------------------------------------------ entry point
     def __call__(self, body, task, start=None, warm_start=None, horizon=None) -> Plan:
+        """Plan every goal of ``task`` for ``body``.
+
+        :param body: a :class:`~ppl_ige.physics.world.Body`.
+        :param task: a task (the protocol in :mod:`ppl_ige.planning.tasks.reach`).
+        :param start: start state (nx,) or (*b, nx) (default ``body.start``).
+        :param warm_start: a plan or controls (..., T, nu) to start every goal from.
+        :param horizon: T, in control steps (default ``body.horizon``).
+        :returns: the :class:`~ppl_ige.planning.plan.Plan`, batch shape ``task.batch_shape``.
+        """
         task.validate(body)
         batch = tuple(task.batch_shape)
         N = int(np.prod(batch, dtype=int))

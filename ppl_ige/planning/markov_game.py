@@ -197,6 +197,10 @@ class MarkovGame:
         return ends, prob
 
     def _build(self):
+        """The rules as tensors, at once over all states and joint actions.
+
+        :returns: ``(transition (S, 25, S), reward (S, 25, 2))``, float64.
+        """
         S, n_live = self.n_states, self.n_states - 1
         a0, a1 = np.divmod(np.arange(N_JOINT), N_ACTIONS)
         p0 = self.state_cells[:, 0, None]

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .ilqg import Plan
+from .plan import Plan
 from .tasks import ReachTask
 
 __all__ = ["PlanBank"]
@@ -16,7 +16,7 @@ class PlanBank:
     ``bank(body, task)`` (the planner protocol of ``ige.plan``) returns the plans of
     ``task.targets`` (*b, 3): targets planned before are served from the bank; the new ones are
     planned in one batched iLQG call, each starting from the controls of the nearest target
-    already in the bank (DESIGN.md's warm starts from a neighbouring goal's plan).
+    already in the bank (warm starts from a neighbouring goal's plan, docs/architecture.md, Batching).
 
     :param body: the arm.
     :param planner: an ``ILQG`` (default: the body's).

@@ -4,15 +4,16 @@ A planner that plans one goal at a time (e.g. :class:`ppl_ige.planning.local_mod
 which learns each skill from its own rollouts) gives K plans; :func:`stack_plans` stacks
 their arrays so the EKF likelihood (``ppl_ige.distributions.TrajectoryLikelihood``) scores
 all K goals at once, and :meth:`StackedPlan.__getitem__` picks goals by index as
-:meth:`ppl_ige.planning.ilqg.Plan.__getitem__` does for a batched plan.
+:meth:`ppl_ige.planning.plan.Plan.__getitem__` does for a batched plan.
 """
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
+
+from .plan import Plan
 
 __all__ = ["StackedPlan", "stack_plans"]
 
@@ -21,7 +22,12 @@ __all__ = ["StackedPlan", "stack_plans"]
 class StackedPlan:
     """Plans of K goals stacked on a leading axis (``*b`` is the batch shape, ``(K,)`` as stacked).
 
-    The policy of each goal is ``u_t = controls_t + gains_t (x_t - states_t)``.
+    The policy of each goal is ``u_t = controls_t + gains_t (x_t - states_t)``. ``batch_shape``,
+    ``horizon`` and indexing are :class:`ppl_ige.planning.plan.Plan`'s: ``stacked[index]``
+    (an int, slice, array, or integer tensor such as the enumerated goal of a Pyro model)
+    is the :class:`StackedPlan` of the goals ``index`` picks, its batch shape the index's
+    (``()`` for an int: the arrays of one goal); an ``IndexError`` for more indices than
+    batch axes.
 
     :param states: (*b, T+1, nx) the nominal states.
     :param controls: (*b, T, nu) the nominal controls.
@@ -38,32 +44,9 @@ class StackedPlan:
 
     _ARRAYS = ("states", "controls", "gains", "A", "B")
 
-    @property
-    def batch_shape(self) -> tuple:
-        """The goal axes: ``(K,)`` as stacked, the index's shape after indexing."""
-        return self.controls.shape[:-2]
-
-    @property
-    def horizon(self) -> int:
-        """T, the number of control steps."""
-        return self.controls.shape[-2]
-
-    def __getitem__(self, index) -> "StackedPlan":
-        """The plans of the goals ``index`` picks (numpy indexing over the batch axes).
-
-        :param index: an int, slice, array or integer tensor of goal indices, e.g. the
-            enumerated goal of a Pyro model (a tensor of any shape).
-        :returns: a :class:`StackedPlan` whose batch shape is the index's; for an int, the
-            arrays of that one goal (batch shape ``()``).
-        :raises IndexError: if there are more indices than batch axes.
-        """
-        if not self.batch_shape:
-            raise IndexError("this plan has no batch dimensions to index")
-        index = index if isinstance(index, tuple) else (index,)
-        if len(index) > len(self.batch_shape):
-            raise IndexError(f"too many indices for a plan with batch shape {self.batch_shape}")
-        index = tuple(np.asarray(i) if hasattr(i, "numpy") else i for i in index)
-        return dataclasses.replace(self, **{k: getattr(self, k)[index] for k in self._ARRAYS})
+    batch_shape = Plan.batch_shape
+    horizon = Plan.horizon
+    __getitem__ = Plan.__getitem__
 
 
 def stack_plans(plans) -> StackedPlan:

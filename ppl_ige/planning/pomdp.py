@@ -34,7 +34,8 @@ import torch
 
 from .belief_grid import BeliefGrid
 
-__all__ = ["GridPOMDP", "BeliefTransitions", "belief_transitions", "belief_rewards", "value_iteration"]
+__all__ = ["GridPOMDP", "BeliefTransitions", "belief_transitions", "belief_rewards",
+           "belief_grid_value_iteration"]
 
 
 @dataclass(frozen=True)
@@ -65,7 +66,10 @@ class BeliefTransitions:
     """The belief MDP's transition matrix over states s = g * C + c of each layout.
 
     :param matrix: sparse CSR, (L * S * A, L * S): row ((l * S + s) * A + a), column (l * S + s').
-    :param n_layouts, n_points, n_cells, n_actions: L, G, C, A (S = G * C).
+    :param n_layouts: L.
+    :param n_points: G, the belief grid's points.
+    :param n_cells: C (S = G * C).
+    :param n_actions: A.
     """
 
     matrix: torch.Tensor
@@ -85,7 +89,12 @@ class BeliefTransitions:
 
 
 def belief_transitions(pomdp: GridPOMDP, grid: BeliefGrid) -> BeliefTransitions:
-    """The grid belief MDP's transitions (module docstring), for every layout at once."""
+    """The grid belief MDP's transitions (module docstring), for every layout at once.
+
+    :param pomdp: L POMDPs over W worlds.
+    :param grid: a belief grid over the same W worlds.
+    :returns: the sparse transitions over (grid point, cell) of every layout.
+    """
     next_cell = pomdp.next_cell.long()
     percepts = pomdp.percepts.double()
     L, W, C, A, O = pomdp.shape
@@ -126,27 +135,35 @@ def belief_transitions(pomdp: GridPOMDP, grid: BeliefGrid) -> BeliefTransitions:
 def belief_rewards(reward: torch.Tensor, grid: BeliefGrid) -> torch.Tensor:
     """Expected reward at each grid belief: R(l, d, g, c, a) = Σ_w b_g(w) r(l, d, c, w, a).
 
-    :param reward: (L, D, C, W, A). :returns: (L, D, G, C, A).
+    :param reward: (L, D, C, W, A).
+    :param grid: the belief grid (G points).
+    :returns: (L, D, G, C, A).
     """
     return torch.einsum("gw,ldcwa->ldgca", grid.points.to(reward.dtype), reward)
 
 
-def value_iteration(transitions: BeliefTransitions, reward: torch.Tensor, discount: float,
-                    iterations: int, dtype=torch.float32) -> torch.Tensor:
-    """Q values of the grid belief MDP after ``iterations`` sweeps from V = 0 (module docstring).
+def belief_grid_value_iteration(transitions: BeliefTransitions, rewards: torch.Tensor, *, discount: float,
+                                iterations: int, dtype=torch.float32) -> torch.Tensor:
+    """Q values of the grid belief MDP after ``iterations`` sweeps from V = 0 (module docstring;
+    Lovejoy 1991's fixed-grid approximation, as Baker et al. 2017 solved Experiment 1).
 
-    :param reward: (L, D, G, C, A) expected rewards (:func:`belief_rewards`).
-    :returns: Q, (L, D, G, C, A): Q_n with n = ``iterations`` (V_{n-1} = max_a Q_{n-1}).
+    :param transitions: the belief MDP's transitions (:func:`belief_transitions`).
+    :param rewards: (L, D, G, C, A) expected rewards (:func:`belief_rewards`).
+    :param discount: γ.
+    :param iterations: the number of sweeps n (a fixed number, as the authors ran, not a tolerance).
+    :param dtype: the precision of the sweeps (``torch.float32`` or ``torch.float64``).
+    :returns: Q, (L, D, G, C, A), the action axis last: Q_n with n = ``iterations``
+        (V_{n-1} = max_a Q_{n-1}).
     """
-    L, D, G, C, A = reward.shape
+    L, D, G, C, A = rewards.shape
     expected = (transitions.n_layouts, transitions.n_points, transitions.n_cells, transitions.n_actions)
     if (L, G, C, A) != expected:
-        raise ValueError(f"reward shape {tuple(reward.shape)} does not match the transitions' "
+        raise ValueError(f"rewards shape {tuple(rewards.shape)} does not match the transitions' "
                          f"(L, G, C, A) = {expected}")
     if iterations < 1:
-        raise ValueError("value_iteration needs at least one iteration")
+        raise ValueError("belief_grid_value_iteration needs at least one iteration")
     P = _scipy_csr(transitions.matrix, dtype)
-    R = reward.to(dtype).permute(0, 2, 3, 4, 1).reshape(L * G * C * A, D).numpy()
+    R = rewards.to(dtype).permute(0, 2, 3, 4, 1).reshape(L * G * C * A, D).numpy()
     V = np.zeros((L * G * C, D), dtype=R.dtype)
     Q = np.empty_like(R)
     for _ in range(iterations):

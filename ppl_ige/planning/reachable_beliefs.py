@@ -11,7 +11,7 @@ multiplies the prior by indicators,
 so every belief the agent can hold is its prior restricted to a set of worlds consistent
 with what it has seen, and each prior reaches only a small finite set of beliefs. Those sets
 are enumerated (:func:`reachable_beliefs`), and value iteration runs exactly over the finite
-product (reachable belief × state) (:func:`value_iteration`):
+product (reachable belief × state) (:func:`reachable_belief_value_iteration`):
 
     Q(b, s, a) = Σ_w b(w) [ r(s, a, w) + γ V(b'_{s,a,w}, s'_{s,a,w}) ],   V(b, s) = max_a Q(b, s, a),
 
@@ -37,7 +37,8 @@ __all__ = [
     "BeliefSet",
     "BeliefSpacePlan",
     "reachable_beliefs",
-    "value_iteration",
+    "reachable_belief_value_iteration",
+    "mask_code",
     "reachable_belief_planner",
 ]
 
@@ -198,8 +199,7 @@ def reachable_beliefs(pomdp: DeterministicPOMDP, priors: torch.Tensor) -> Belief
         if len(keys) == len(codes):
             break
         prior_of, codes = keys >> W, keys & ((1 << W) - 1)
-    # the priors themselves first, in order, then the rest
-    is_start = codes == start[prior_of]
+    is_start = codes == start[prior_of]                      # the priors first, in order, then the rest
     order = torch.cat([torch.nonzero(is_start).flatten()[prior_of[is_start].argsort()],
                        torch.nonzero(~is_start).flatten()])
     prior_of, codes = prior_of[order], codes[order]
@@ -237,8 +237,8 @@ class BeliefSpacePlan:
         return torch.log_softmax(beta * self.q[belief, state], -1)
 
 
-def value_iteration(pomdp: DeterministicPOMDP, beliefs: BeliefSet, tol: float = 1e-9,
-                    max_iterations: int = 100_000) -> BeliefSpacePlan:
+def reachable_belief_value_iteration(pomdp: DeterministicPOMDP, beliefs: BeliefSet, *, tol: float = 1e-9,
+                                     max_iterations: int = 100_000) -> BeliefSpacePlan:
     """Value iteration over the finite set (reachable belief × state).
 
     Beliefs from different priors that are the same vector (a point mass, or two priors that
@@ -248,7 +248,12 @@ def value_iteration(pomdp: DeterministicPOMDP, beliefs: BeliefSet, tol: float = 
     to V*; when every optimal policy ends within N steps (as when each step costs something),
     V_N = V* exactly and the sweep after it changes nothing.
 
-    :returns: :class:`BeliefSpacePlan`; ``RuntimeError`` if not converged in ``max_iterations``.
+    :param pomdp: the POMDP.
+    :param beliefs: the beliefs to solve over (:func:`reachable_beliefs`).
+    :param tol: stop when no value changes by more than this in a sweep.
+    :param max_iterations: the most sweeps.
+    :returns: :class:`BeliefSpacePlan`, Q of shape (B, S, A), the action axis last.
+    :raises RuntimeError: if not converged in ``max_iterations`` sweeps.
     """
     gamma = float(pomdp.discount)
     ns = pomdp.next_state                                             # (S, A, W)
@@ -295,9 +300,16 @@ def value_iteration(pomdp: DeterministicPOMDP, beliefs: BeliefSet, tol: float = 
                            iterations=it, residual=residual)
 
 
-def reachable_belief_planner(body, task, tol: float = 1e-9, max_iterations: int = 100_000) -> BeliefSpacePlan:
-    """The planner for :func:`ppl_ige.plan`: ``body.pomdp(task)`` gives the
-    :class:`DeterministicPOMDP`, ``task.priors`` (K, W) the agent's candidate priors."""
+def reachable_belief_planner(body, task, *, tol: float = 1e-9,
+                             max_iterations: int = 100_000) -> BeliefSpacePlan:
+    """The planner for :func:`ppl_ige.plan`: the reachable beliefs of the task's priors, then
+    :func:`reachable_belief_value_iteration` over them.
+
+    :param body: has ``pomdp(task)``, the :class:`DeterministicPOMDP`.
+    :param task: has ``priors``, (K, W) the agent's candidate priors.
+    :param tol: see :func:`reachable_belief_value_iteration`.
+    :param max_iterations: see :func:`reachable_belief_value_iteration`.
+    """
     pomdp = body.pomdp(task)
     beliefs = reachable_beliefs(pomdp, task.priors)
-    return value_iteration(pomdp, beliefs, tol=tol, max_iterations=max_iterations)
+    return reachable_belief_value_iteration(pomdp, beliefs, tol=tol, max_iterations=max_iterations)

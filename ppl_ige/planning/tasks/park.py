@@ -26,14 +26,14 @@ class ParkingCosts:
     and stops at the spot's centre facing its heading.
 
     :param aisle_speed: ``v_a``, the speed (m/s) drivers keep in the aisle.
-    :param speed_tracking: ``w_s`` on ``((u_speed - v_a) g)²`` per frame, (m/s)⁻²: keep the
+    :param speed_tracking: ``w_s`` on ``((u_speed - v_a) g)²`` per control step, (m/s)⁻²: keep the
         aisle's speed while in the aisle.
-    :param speed_control: ``w_u`` on ``u_speed²`` (and the inert tyre controls²) per frame.
-    :param steer_control: ``w_δ`` on the commanded steering angle² per frame, rad⁻².
-    :param lane: ``w_c`` on ``((p_y - aisle_y) g)²`` per frame, m⁻².
+    :param speed_control: ``w_u`` on ``u_speed²`` (and the inert tyre controls²) per control step.
+    :param steer_control: ``w_δ`` on the commanded steering angle² per control step, rad⁻².
+    :param lane: ``w_c`` on ``((p_y - aisle_y) g)²`` per control step, m⁻².
     :param turn_distance: ``d``: the aisle terms switch off ``d`` metres before the spot's x.
     :param turn_softness: ``σ``: width (m) of that switch, ``g(p_x) = 1 - sigmoid((p_x - s_x + d) / σ)``.
-    :param approach: ``w_r`` on ``|(p - s)(1 - g)|²`` per frame, m⁻²: once past the turning
+    :param approach: ``w_r`` on ``|(p - s)(1 - g)|²`` per control step, m⁻²: once past the turning
         point, get into the spot (no waiting in the aisle).
     :param position: ``w_p`` on the final squared distance to the spot centre, m⁻².
     :param heading: ``w_h`` on the final heading error ``|(cos, sin)(yaw) - (cos, sin)(θ)|²``.

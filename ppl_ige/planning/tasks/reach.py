@@ -56,23 +56,20 @@ class ReachTask:
         J_a = J + \\sum_{a \\le t < T} w_h \\lVert p(x_t) - g \\rVert^2,
 
     so that a goal's movement time can be set per goal (e.g. by Fitts' law,
-    ``models/reaching.py``). ``a = T`` adds nothing, and ``arrival_frames=None`` (the
+    ``models/reaching``). ``a = T`` adds nothing, and ``arrival_frames=None`` (the
     default) is the plain cost above. The derivatives stay Gauss-Newton with the same
-    per-frame weights.
+    per-state weights.
 
-    Parameters
-    ----------
-    site : str
-        The site that reaches (``"hand"``).
-    targets : array (*batch, 3)
-        One target per goal.
-    control_weight, position_weight, velocity_weight, running_position_weight : float
-        ``w_u`` (per frame, per squared unit of control), ``w_p`` (1/m^2), ``w_v`` (s^2/rad^2), ``w_r``.
-    arrival_frames : int array broadcastable to the batch shape, optional
-        ``a``: the state index (frame) by which each goal's site is at its target, to be held
-        there to the final state; ``0 <= a <= T``. None: no hold (the plain cost).
-    hold_weight : float, optional
-        ``w_h`` (1/m^2 per frame of the hold); None: ``position_weight``.
+    :param site: the site that reaches (``"hand"``).
+    :param targets: (*batch, 3), one target per goal.
+    :param control_weight: ``w_u``, per control step, per squared unit of control.
+    :param position_weight: ``w_p`` (1/m^2), on the final state.
+    :param velocity_weight: ``w_v`` (s^2/rad^2), on the final state.
+    :param running_position_weight: ``w_r`` (1/m^2 per control step).
+    :param arrival_frames: ``a``, int array broadcastable to the batch shape: the state index
+        (frame) by which each goal's site is at its target, to be held there to the final
+        state; ``0 <= a <= T``. None: no hold (the plain cost).
+    :param hold_weight: ``w_h`` (1/m^2 per state of the hold); None: ``position_weight``.
     """
 
     gauss_newton = True  # every Hessian is PSD and l_uu > 0: Q_uu is always positive definite

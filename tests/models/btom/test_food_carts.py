@@ -9,7 +9,6 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import math
-from contextlib import ExitStack
 
 import numpy as np
 import pytest
@@ -18,21 +17,21 @@ import torch
 import ppl_ige as ige
 from ppl_ige.inference import enumerate as enumerate_posterior
 from ppl_ige.models.btom import food_carts as fc
-from ppl_ige.models.btom.data import DataNotFound
+from ppl_ige.models.btom.data import DataNotFound, load_exp2
+from ppl_ige.models.btom.lesions import lesion
 from ppl_ige.planning.reachable_beliefs import (
     DeterministicPOMDP,
+    reachable_belief_value_iteration,
     reachable_beliefs,
-    value_iteration,
 )
+from ppl_ige.threads import torch_threads
 
 
 @pytest.fixture(autouse=True, scope="module")
 def _one_thread():
     """Small tensors: one intra-op thread is several times faster on a shared machine."""
-    before = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(before)
+    with torch_threads(1):
+        yield
 
 
 # --------------------------------------------------------------------------- a POMDP solved by hand
@@ -64,7 +63,7 @@ def test_value_iteration_matches_hand_solution():
     pomdp = _two_doors(g)
     priors = torch.tensor([[0.5, 0.5], [0.8, 0.2]], dtype=torch.float64)
     beliefs = reachable_beliefs(pomdp, priors)
-    plan = value_iteration(pomdp, beliefs)
+    plan = reachable_belief_value_iteration(pomdp, beliefs)
     uniform, skewed = int(beliefs.initial[0]), int(beliefs.initial[1])
     knows0 = beliefs.index_of(0, [True, False])
     knows1 = beliefs.index_of(0, [False, True])
@@ -103,14 +102,30 @@ def test_planner_rejects_a_transition_the_percept_hides():
 
 
 @pytest.fixture(scope="module")
-def scene():
-    return fc.load_scene()
+def data():
+    return load_exp2()
 
 
 @pytest.fixture(scope="module")
-def plan(scene):
-    with ige.handlers.cache(store=fc._PLAN_STORE):
+def scene(data):
+    return fc.CartScene.from_data(data)
+
+
+@pytest.fixture(scope="module")
+def plan(scene, plans):
+    with ige.handlers.cache(store=plans):
         return ige.plan(scene.world, scene.task)
+
+
+@pytest.fixture
+def posteriors(data, plans):
+    """``posteriors(beta, model, ids=None, online=False)``: Experiment 2's (S, 6) arrangement
+    posteriors (or the whole result with ``online``), plans from the session's store."""
+    def run(beta, model="btom", ids=None, online=False):
+        result = fc.run_experiment2(beta, model, ids, data=data, store=plans, online=online)
+        return result if online else np.array([s["arrangements"] for s in result.scenarios])
+
+    return run
 
 
 def _bayes_closure(percept: np.ndarray, prior: np.ndarray) -> set:
@@ -214,27 +229,28 @@ def _brute_force_observer(scene, plan, scenario, beta, model):
 
 
 @pytest.mark.parametrize("model,ids", [("btom", [2, 13]), ("true-belief", [5]), ("no-cost", [14])])
-def test_enumeration_equals_brute_force_observer(scene, model, ids):
+def test_enumeration_equals_brute_force_observer(data, scene, plans, model, ids):
     beta = 1.5
-    out = fc.exp2_posteriors(beta, model, scenario_ids=ids)
-    with ExitStack() as stack:
-        stack.enter_context(ige.handlers.cache(store=fc._PLAN_STORE))
-        for handler in fc.model_handlers(model):
-            stack.enter_context(handler)
+    out = fc.run_experiment2(beta, model, scenario_ids=ids, data=data, store=plans)
+    with ige.handlers.cache(store=plans), lesion(model, 2):
         plan = ige.plan(scene.world, scene.task)
-    for entry in out["scenarios"]:
+    assert [s["id"] for s in out.scenarios] == ids
+    for entry in out.scenarios:
         expected = _brute_force_observer(scene, plan, scene.scenario(entry["id"]), beta, model)
         assert torch.allclose(torch.tensor(entry["arrangements"], dtype=torch.float64), expected, atol=1e-9)
 
 
-def _pearson(model, beta):
-    out = fc.exp2_posteriors(beta, model)
-    mine = np.array([s["arrangements"] for s in out["scenarios"]])
-    ref = fc.exp2_reference(model, beta).numpy()
-    return mine, ref, np.corrcoef(mine.ravel(), ref.ravel())[0, 1]
+@pytest.fixture
+def _pearson(data, posteriors):
+    def run(model, beta):
+        mine = posteriors(beta, model)
+        ref = np.array(data.reference_predictions(model, beta))
+        return mine, ref, np.corrcoef(mine.ravel(), ref.ravel())[0, 1]
+
+    return run
 
 
-def test_reproduces_reference_predictions_at_beta_1_5():
+def test_reproduces_reference_predictions_at_beta_1_5(data, plans, _pearson):
     mine, ref, r = _pearson("btom", 1.5)
     assert mine.shape == (19, 6)
     assert np.allclose(mine.sum(-1), 1.0)
@@ -242,9 +258,15 @@ def test_reproduces_reference_predictions_at_beta_1_5():
     assert np.abs(mine - ref).max() < 0.02
     _, _, r_true = _pearson("true-belief", 1.5)
     assert r_true >= 0.95, r_true
+    result = fc.run_experiment2(1.5, "btom", data=data, store=plans)
+    assert result.experiment == 2 and result.model == "btom" and result.beta == 1.5
+    assert result.correlation["n"] == 19
+    assert result.correlation["arrangements"] == pytest.approx(r, abs=1e-12)
+    max_diff = np.abs(mine - ref).max()
+    assert result.correlation["arrangements_max_abs_diff"] == pytest.approx(max_diff, abs=1e-12)
 
 
-def test_no_cost_matches_reference_on_test_scenarios():
+def test_no_cost_matches_reference_on_test_scenarios(_pearson):
     """NoCost: the test scenarios match; the authors' NoCost *training* run (run_nocost_train.m)
     used an observer prior over all 24 worlds instead of the 6 open ones, so scenarios 1-3
     differ from it by design (see benchmarks/results_food_carts.md)."""
@@ -253,20 +275,22 @@ def test_no_cost_matches_reference_on_test_scenarios():
     assert r_test >= 0.95, r_test
 
 
-def test_online_posterior_ends_at_the_final_one(scene):
-    online = fc.exp2_online(1.5, "btom", scenario_ids=[7])["scenarios"][0]
-    final = fc.exp2_posteriors(1.5, "btom", scenario_ids=[7])["scenarios"][0]
-    steps = np.array(online["arrangements"])
+def test_online_posterior_ends_at_the_final_one(scene, posteriors):
+    online = posteriors(1.5, "btom", [7], online=True).scenarios[0]
+    final = posteriors(1.5, "btom", [7])[0]
+    steps = np.array(online["online"]["arrangements"])
+    assert online["online"]["actions"] == list(scene.scenario(7).action_labels)
     assert steps.shape == (len(scene.scenario(7).actions), 6)
-    assert np.allclose(steps[-1], final["arrangements"], atol=1e-12)
+    assert np.allclose(steps[-1], final, atol=1e-12)
+    assert np.allclose(online["arrangements"], final, atol=1e-12)
     assert np.allclose(steps.sum(-1), 1.0)
 
 
-def test_symmetric_paths_give_symmetric_posteriors():
+def test_symmetric_paths_give_symmetric_posteriors(posteriors):
     """Scenario 4 enters and walks straight down the middle hallway: the agent never saw the
     side spots, so swapping what stands left and right changes nothing it saw (w1 = w2, as
     in the authors' model), and A at the middle spot is the best guess."""
-    arr = np.array(fc.exp2_posteriors(1.5, "btom", scenario_ids=[4])["scenarios"][0]["arrangements"])
+    arr = posteriors(1.5, "btom", [4])[0]
     assert arr[0] == pytest.approx(arr[1], abs=1e-12)
     assert arr[0] > 0.4                                    # A at the middle spot
 
@@ -282,9 +306,9 @@ def test_custom_path_equals_the_stimulus(scene):
         fc.make_scenario(scene, [5, 6])
 
 
-def test_program_runs_under_enumerate_with_one_step_per_action(scene):
+def test_program_runs_under_enumerate_with_one_step_per_action(scene, plans):
     sc = scene.scenario(15)
-    with ige.handlers.cache(store=fc._PLAN_STORE):
+    with ige.handlers.cache(store=plans):
         post = enumerate_posterior(fc.observer, scene, sc, 2.0)
     assert post.step_names == [f"action_{t}" for t in range(len(sc.actions))]
     assert post.probs("agent_prior").shape == (22,)
@@ -292,20 +316,20 @@ def test_program_runs_under_enumerate_with_one_step_per_action(scene):
 
 
 @pytest.mark.parametrize("beta", [0, -1.0, float("nan"), float("inf"), "abc", None])
-def test_bad_beta_is_rejected(beta):
+def test_bad_beta_is_rejected(data, beta):
     with pytest.raises(ValueError, match="beta must be a positive number"):
-        fc.exp2_posteriors(beta)
+        fc.run_experiment2(beta, data=data)
 
 
-def test_bad_scenario_and_model_are_rejected():
+def test_bad_scenario_and_model_are_rejected(data):
     with pytest.raises(ValueError, match=r"unknown Experiment 2 scenario id 25; known ids are 1\.\.19"):
-        fc.exp2_posteriors(1.5, scenario_ids=[25])
+        fc.run_experiment2(1.5, scenario_ids=[25], data=data)
     with pytest.raises(ValueError, match="unknown Experiment 2 scenario id 'x'"):
-        fc.exp2_posteriors(1.5, scenario_ids=["x"])
+        fc.run_experiment2(1.5, scenario_ids=["x"], data=data)
     with pytest.raises(ValueError, match="unknown model"):
-        fc.exp2_posteriors(1.5, model="oracle")
+        fc.run_experiment2(1.5, model="oracle", data=data)
 
 
 def test_missing_data_dir_is_reported(tmp_path):
     with pytest.raises(DataNotFound):
-        fc.exp2_posteriors(1.5, data_dir=tmp_path)
+        fc.run_experiment2(1.5, data_dir=tmp_path)

@@ -12,10 +12,9 @@ import torch
 import ppl_ige as ige
 from ppl_ige.inference import enumerate as enumerate_posterior
 from ppl_ige.models.btom import food_trucks as ft
-from ppl_ige.models.btom.data import DataNotFound, find_data_dir, load_exp1
+from ppl_ige.models.btom.data import load_exp1
+from ppl_ige.models.btom.lesions import lesion
 from ppl_ige.models.cli import main
-
-PLANS = ft.SHARED_PLANS      # the command line's plan store: each model plans once per test run
 
 
 @pytest.fixture(scope="module")
@@ -29,18 +28,23 @@ def scene(data):
 
 
 @pytest.fixture(scope="module")
-def results(data):
-    """All 78 scenarios at beta 2.5 under each model (plans cached in PLANS)."""
-    out = {}
-    for model in ft.MODELS:
-        run = ft.run_experiment1(2.5, model=model, data=data, store=PLANS)
-        out[model] = run["results"][2.5]
-    return out
+def runs(data, plans):
+    """All 78 scenarios at beta 2.5 under each model (plans cached in the session's store)."""
+    return {model: ft.run_experiment1(2.5, model=model, data=data, store=plans) for model in ft.MODELS}
 
 
-def _filter(scene, scenario, beta=2.5, model="btom"):
-    with ige.handlers.cache(store=PLANS), ft.lesion(model):
-        return ft.forward_filter(scene, scenario, beta)
+@pytest.fixture(scope="module")
+def results(runs):
+    return {model: run.scenarios for model, run in runs.items()}
+
+
+@pytest.fixture
+def _filter(plans):
+    def run(scene, scenario, beta=2.5, model="btom"):
+        with ige.handlers.cache(store=plans), lesion(model, 1):
+            return ft.forward_filter(scene, scenario, beta)
+
+    return run
 
 
 def _prefix(scenario, moves):
@@ -49,8 +53,10 @@ def _prefix(scenario, moves):
 
 @pytest.mark.parametrize("model,r_desire,r_belief", [("btom", 0.98, 0.95), ("true-belief", 0.98, 0.95),
                                                      ("no-cost", 0.98, 0.95)])
-def test_reproduces_the_authors_model(data, results, model, r_desire, r_belief):
+def test_reproduces_the_authors_model(data, runs, results, model, r_desire, r_belief):
     r = ft.correlation_with_reference(data, results[model], model, 2.5)
+    assert runs[model].correlation == r
+    assert runs[model].experiment == 1 and runs[model].model == model and runs[model].beta == 2.5
     assert r["n"] == 73
     assert r["desire"] >= r_desire
     if model == "true-belief":     # beliefs are the true world: compare exactly
@@ -90,16 +96,16 @@ def test_structural_symmetries(data, scene, results):
 
 def test_online_posterior_ends_at_the_final_one(results):
     for r in results["btom"][:5]:
-        np.testing.assert_allclose(r["online_desire"][-1], r["desire"])
-        np.testing.assert_allclose(r["online_belief"][-1], r["belief"])
-        assert all(abs(sum(b) - 1) < 1e-9 for b in r["online_belief"])
+        np.testing.assert_allclose(r["online"]["desire"][-1], r["desire"])
+        np.testing.assert_allclose(r["online"]["belief"][-1], r["belief"])
+        assert all(abs(sum(b) - 1) < 1e-9 for b in r["online"]["belief"])
 
 
 @pytest.mark.parametrize("model", ft.MODELS)
-def test_enumeration_of_the_program_equals_the_forward_algorithm(data, scene, model):
+def test_enumeration_of_the_program_equals_the_forward_algorithm(data, scene, model, plans, _filter):
     scenario = _prefix(ft.stimulus_scenario(scene.body, data.scenario(1)), 4)
     fast = _filter(scene, scenario, model=model)
-    with ige.handlers.cache(store=PLANS), ft.lesion(model):
+    with ige.handlers.cache(store=plans), lesion(model, 1):
         post = enumerate_posterior(ft.observer, scene, scenario, 2.5)
     assert post.step_names == [f"action_{t}" for t in range(4)]
     torch.testing.assert_close(post.probs("desire").double(), fast.desire_probs, atol=1e-9, rtol=0)
@@ -109,10 +115,10 @@ def test_enumeration_of_the_program_equals_the_forward_algorithm(data, scene, mo
     torch.testing.assert_close(post.step_probs("desire").double() @ levels, fast.desire, atol=1e-9, rtol=0)
 
 
-def test_enumeration_equals_the_forward_algorithm_on_a_whole_path(data, scene):
+def test_enumeration_equals_the_forward_algorithm_on_a_whole_path(data, scene, plans, _filter):
     scenario = ft.stimulus_scenario(scene.body, data.scenario(1))
     fast = _filter(scene, scenario)
-    with ige.handlers.cache(store=PLANS):
+    with ige.handlers.cache(store=plans):
         post = enumerate_posterior(ft.observer, scene, scenario, 2.5)
     levels = scene.task.desire_levels.double()
     assert len(post.step_names) == len(fast.desire) >= 8
@@ -121,12 +127,12 @@ def test_enumeration_equals_the_forward_algorithm_on_a_whole_path(data, scene):
     torch.testing.assert_close(post.step_log_evidence.double(), fast.log_evidence.double(), atol=1e-4, rtol=0)
 
 
-def test_smc_gives_the_posterior_after_every_move(data, scene):
+def test_smc_gives_the_posterior_after_every_move(data, scene, plans, _filter):
     from ppl_ige.inference import smc
 
     scenario = ft.stimulus_scenario(scene.body, data.scenario(1))
     exact = _filter(scene, scenario)
-    with ige.handlers.cache(store=PLANS):
+    with ige.handlers.cache(store=plans):
         post = smc(ft.observer, scene, scenario, 2.5, num_particles=5000, seed=0)
     levels = scene.task.desire_levels.double()
     online = post.step_probs("desire").double() @ levels                   # (moves, K/L/M)
@@ -135,7 +141,7 @@ def test_smc_gives_the_posterior_after_every_move(data, scene):
     assert abs(post.log_evidence - float(exact.log_evidence[-1])) < 4 * post.log_evidence_se + 0.05
 
 
-def test_several_betas_at_once_equal_one_at_a_time(data, scene):
+def test_several_betas_at_once_equal_one_at_a_time(data, scene, plans, _filter):
     scenario = ft.stimulus_scenario(scene.body, data.scenario(1))
     together = _filter(scene, scenario, beta=[1.0, 2.5])
     for beta, r in zip((1.0, 2.5), together):
@@ -144,12 +150,12 @@ def test_several_betas_at_once_equal_one_at_a_time(data, scene):
         torch.testing.assert_close(r.log_evidence, alone.log_evidence)
 
 
-def test_importance_sampling_agrees_with_enumeration(data, scene):
+def test_importance_sampling_agrees_with_enumeration(data, scene, plans, _filter):
     from ppl_ige.inference import importance
 
     scenario = _prefix(ft.stimulus_scenario(scene.body, data.scenario(1)), 5)
     exact = _filter(scene, scenario)
-    with ige.handlers.cache(store=PLANS):
+    with ige.handlers.cache(store=plans):
         post = importance(ft.observer, scene, scenario, 2.5, num_samples=20000, seed=1)
     levels = scene.task.desire_levels.double()
     mean = post.mean("desire", fn=lambda v: levels[v])
@@ -157,7 +163,7 @@ def test_importance_sampling_agrees_with_enumeration(data, scene):
     assert abs(post.log_evidence - float(exact.log_evidence[-1])) < 4 * post.log_evidence_se + 0.02
 
 
-def test_new_path_and_world_override(scene):
+def test_new_path_and_world_override(scene, plans, _filter):
     path = ft.parse_path("2,2 1,2 1,3 1,4 1,4 1,3 1,2 1,1 eat")
     mine = ft.scenario_from_path(scene.body, 0, 0, path)
     r = _filter(scene, mine)
@@ -178,15 +184,6 @@ def test_new_path_and_world_override(scene):
 def test_bad_paths_are_rejected(scene, steps, message):
     with pytest.raises(ValueError, match=message):
         ft.scenario_from_path(scene.body, 0, 0, ft.parse_path(steps))
-
-
-def test_data_lookup(tmp_path, monkeypatch):
-    assert (find_data_dir() / "exp1_stimuli.json").is_file()
-    with pytest.raises(DataNotFound, match="--data"):
-        find_data_dir(tmp_path)
-    monkeypatch.setenv("PPL_IGE_DATA", str(tmp_path))
-    with pytest.raises(DataNotFound, match="PPL_IGE_DATA"):
-        find_data_dir()
 
 
 def test_cli_json(capsys):

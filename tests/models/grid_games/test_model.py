@@ -38,13 +38,13 @@ def cooperative_rounds(tables, name, w=0.5, n=60, seed=0, intentions=(1, 1)):
 
 
 def match_success(tables, name, lesion=None, seeds=SEEDS, rounds=30):
-    return float(np.mean([gg.play_match(name, rounds, seed=s, lesion=lesion, tables=tables[name]).joint_success
-                          for s in seeds]))
+    matches = [gg.play_match(name, rounds, seed=s, lesion=lesion, tables=tables[name]) for s in seeds]
+    return float(np.mean([m.joint_success for m in matches]))
 
 
 # --- planning facts -----------------------------------------------------------------------------
 
-def test_game_d_cooperative_marginals_take_the_side_goals_together():
+def test_game_d_cooperative_marginals_take_the_side_goals_together(tables):
     d = gg.make_game("D")
     blue, yellow = (first_move(JointPlanner()(d, PlayerTask(i)), d) for i in (0, 1))
     assert int(blue.argmax()) == W and int(yellow.argmax()) == E          # each heads for its side goal
@@ -53,15 +53,15 @@ def test_game_d_cooperative_marginals_take_the_side_goals_together():
     side = -1 - 0.9 - 0.81 + 0.81 * 10
     q = joint_q(d, 0.5)[d.start_state]
     assert float(q[W * 5 + E]) == pytest.approx(side)
-    rounds = cooperative_rounds("D")
+    rounds = cooperative_rounds(tables, "D")
     assert np.mean([r.joint_success for r in rounds]) > 0.8
 
 
-def test_game_d_level_one_players_head_for_the_centre_and_collide():
+def test_game_d_level_one_players_head_for_the_centre_and_collide(tables):
     d = gg.make_game("D")
     blue, yellow = (first_move(LevelKPlanner(k=1)(d, PlayerTask(i)), d) for i in (0, 1))
     assert blue[E] > 0.95 and yellow[W] > 0.95
-    rounds = cooperative_rounds("D", intentions=(0, 0))
+    rounds = cooperative_rounds(tables, "D", intentions=(0, 0))
     centre = d.grid.cells.index((1, 4))
     contested = [tuple(r.moves[0]) == (E, W) for r in rounds]
     assert np.mean(contested) > 0.9                                      # both try the centre square
@@ -70,7 +70,7 @@ def test_game_d_level_one_players_head_for_the_centre_and_collide():
     assert centre == d.neighbour[d.grid.starts[0], E] == d.neighbour[d.grid.starts[1], W]
 
 
-def test_game_c_who_goes_around_is_a_tie_at_half_and_the_disfavoured_player_otherwise():
+def test_game_c_who_goes_around_is_a_tie_at_half_and_the_disfavoured_player_otherwise(tables):
     c = gg.make_game("C")
     around = {}
     for w in (0.3, 0.5, 0.7):
@@ -79,20 +79,22 @@ def test_game_c_who_goes_around_is_a_tie_at_half_and_the_disfavoured_player_othe
     assert around[0.5][0] == pytest.approx(around[0.5][1], abs=1e-12)
     assert around[0.7][1] > 0.8 > 0.1 > around[0.7][0]         # w > 0.5 favours blue: yellow goes round
     assert around[0.3][0] > 0.8 > 0.1 > around[0.3][1]
-    rounds = cooperative_rounds("C", w=0.7)
+    rounds = cooperative_rounds(tables, "C", w=0.7)
     went_round = np.array([[(r.moves[:, i] == N).any() for i in (0, 1)] for r in rounds])
     assert went_round[:, 1].mean() > 0.8 > 0.2 > went_round[:, 0].mean()
 
 
-def test_game_b_is_a_crossing_game_that_cooperators_solve():
+def test_game_b_is_a_crossing_game_that_cooperators_solve(tables):
     """In B each goal stands over the other player: both must cross, one stepping aside into an
     alcove. The joint plan does this (both score together), the competitors never do."""
     b = gg.make_game("B")
     assert [b.grid.cells[g] for g in b.grid.goals[0]] == [(0, 3)]
     assert [b.grid.cells[g] for g in b.grid.goals[1]] == [(0, 1)]
-    together = [gg.play_match("B", rounds=30, seed=s, lesion="only-cooperate").joint_success.mean()
+    together = [gg.play_match("B", rounds=30, seed=s, lesion="only-cooperate",
+                             tables=tables["B"]).joint_success.mean()
                 for s in range(3)]
-    apart = [gg.play_match("B", rounds=30, seed=s, lesion="only-compete").joint_success.mean()
+    apart = [gg.play_match("B", rounds=30, seed=s, lesion="only-compete",
+                          tables=tables["B"]).joint_success.mean()
              for s in range(3)]
     assert np.mean(together) >= 0.6 and np.mean(apart) <= 0.2
 
@@ -104,14 +106,14 @@ def observed(round_, observer):
 
 
 @pytest.mark.parametrize("name,w,norm", [("D", 0.5, 0.0), ("C", 0.7, 0.0), ("A", 0.5, 0.5)])
-def test_enumerate_on_the_program_equals_the_direct_bayes_update(name, w, norm):
-    game, tables = gg.make_game(name), gg.policy_tables(name, 4.0, 1)
+def test_enumerate_on_the_program_equals_the_direct_bayes_update(tables, name, w, norm):
+    game, tab = tables[name].game, tables[name]
     rng = np.random.default_rng(1)
     counts = np.zeros((game.n_states, 25))
     counts[game.start_state, N * 5 + N] = 2.0
-    coop = tables.cooperate(w, counts if norm else None, norm)
+    coop = tab.cooperate(w, counts if norm else None, norm)
     for intentions in [(1, 1), (1, 0), (0, 1)]:
-        rnd = gg.play_round(game, rng, coop, tables.compete, np.array(intentions), np.zeros(2))
+        rnd = gg.play_round(game, rng, coop, tab.compete, np.array(intentions), np.zeros(2))
         for observer in (0, 1):
             states, moves = observed(rnd, observer)
             post = inference.enumerate(gg.intention_model, game, observer, states, moves, w=w,
@@ -123,9 +125,9 @@ def test_enumerate_on_the_program_equals_the_direct_bayes_update(name, w, norm):
             assert post.step_names == [f"move_{t}" for t in range(len(moves))]
 
 
-def test_the_intention_latent_picks_the_planner_behind_plan_and_plans_are_cached():
+def test_the_intention_latent_picks_the_planner_behind_plan_and_plans_are_cached(tables):
     d = gg.make_game("D")
-    rnd = cooperative_rounds("D", n=1)[0]
+    rnd = cooperative_rounds(tables, "D", n=1)[0]
     states, moves = observed(rnd, 0)
     with ige.handlers.cache() as c, ige.handlers.record(types=("plan",)) as rec:
         inference.enumerate(gg.intention_model, d, 0, states, moves)
@@ -139,19 +141,19 @@ def test_the_intention_latent_picks_the_planner_behind_plan_and_plans_are_cached
     torch.testing.assert_close(policy.probs[0], LevelKPlanner()(d, PlayerTask(1)).probs)
 
 
-def test_both_scoring_raises_p_cooperative_more_in_the_dilemmas_than_in_a():
+def test_both_scoring_raises_p_cooperative_more_in_the_dilemmas_than_in_a(tables):
     raised = {}
     for name in "ACD":
-        both = [r for r in cooperative_rounds(name, n=80) if r.joint_success]
+        both = [r for r in cooperative_rounds(tables, name, n=80) if r.joint_success]
         assert len(both) >= 40
         raised[name] = np.mean([r.p_cooperative for r in both]) - 0.5
     assert min(raised["C"], raised["D"]) > raised["A"] + 0.1
     assert raised["A"] > 0.1
 
 
-def test_beta_to_zero_leaves_the_posterior_at_the_prior():
+def test_beta_to_zero_leaves_the_posterior_at_the_prior(tables):
     d = gg.make_game("D")
-    rnd = cooperative_rounds("D", n=1)[0]
+    rnd = cooperative_rounds(tables, "D", n=1)[0]
     for prior in (0.5, 0.3):
         post = inference.enumerate(gg.intention_model, d, 1, *observed(rnd, 1), beta=0.0, prior=prior)
         np.testing.assert_allclose(post.step_probs("cooperative")[:, 1].numpy(), prior, atol=1e-12)
@@ -159,19 +161,19 @@ def test_beta_to_zero_leaves_the_posterior_at_the_prior():
     assert all(np.allclose(r.p_cooperative, 0.5) for r in match.rounds)
 
 
-def test_a_lesion_is_the_program_with_a_point_mass_prior():
+def test_a_lesion_is_the_program_with_a_point_mass_prior(tables):
     d = gg.make_game("D")
-    rnd = cooperative_rounds("D", n=1, intentions=(0, 0))[0]       # competitive moves
+    rnd = cooperative_rounds(tables, "D", n=1, intentions=(0, 0))[0]       # competitive moves
     post = inference.enumerate(gg.intention_model, d, 0, *observed(rnd, 0), prior=1.0)
     assert post.probs("cooperative")[1] > 1 - 1e-6
     for lesion, p in [("only-cooperate", 1.0), ("only-compete", 0.0)]:
-        match = gg.play_match("A", rounds=5, seed=3, lesion=lesion)
+        match = gg.play_match("A", rounds=5, seed=3, lesion=lesion, tables=tables["A"])
         assert all((r.p_cooperative == p).all() and (r.intentions == p).all() for r in match.rounds)
 
 
-def test_the_intention_program_runs_under_smc():
+def test_the_intention_program_runs_under_smc(tables):
     d = gg.make_game("D")
-    rnd = cooperative_rounds("D", n=1, seed=4, intentions=(1, 0))[0]
+    rnd = cooperative_rounds(tables, "D", n=1, seed=4, intentions=(1, 0))[0]
     states, moves = observed(rnd, 0)
     exact = inference.enumerate(gg.intention_model, d, 0, states, moves)
     post = inference.smc(gg.intention_model, d, 0, states, moves, num_particles=2000, seed=0)
@@ -218,20 +220,54 @@ def test_repeated_play_reciprocates_and_is_reproducible():
     assert all(success)
 
 
-def test_lesions_only_compete_fails_in_dilemmas_only_cooperate_succeeds():
+def test_matches_with_separate_stores_share_no_state():
+    """Two callers, each with its own plan store and tables, get identical matches; the stores
+    hold equal keys but separate plans, and nothing is kept in the module between calls."""
+    stores = [{}, {}]
+    tabs = [gg.PolicyTables(gg.make_game("C"), 4.0, 1, store=store) for store in stores]
+    m1, m2 = (gg.play_match("C", 8, seed=2, tables=t) for t in tabs)
+    assert m1.to_json() == m2.to_json() == gg.play_match("C", 8, seed=2).to_json()
+    assert stores[0] and stores[0].keys() == stores[1].keys()
+    assert all(stores[0][key] is not stores[1][key] for key in stores[0])
+    assert not any(hasattr(gg, name) for name in ("_PLAN_STORE", "policy_tables"))
+    with pytest.raises(ValueError, match="tables are of game"):
+        gg.play_match("D", 2, tables=tabs[0])
+    with pytest.raises(ValueError, match="tables are of game"):
+        gg.play_match("C", 2, beta=2.0, tables=tabs[0])
+
+
+def test_the_game_planners_follow_the_planner_protocol():
+    from ppl_ige.protocols import Planner, Task
+
+    d = gg.make_game("D")
+    by_intention = gg.planners()
+    for planner in (JointPlanner(), LevelKPlanner(), by_intention):
+        assert isinstance(planner, Planner) and planner.cache_key()
+    assert isinstance(PlayerTask(1), Task) and PlayerTask(1).batch_shape == ()
+    policy = ige.plan(d, PlayerTask(0), planner=by_intention, intention=torch.tensor([0, 1]))
+    assert policy.probs.shape == (2, d.n_states, 5)
+    with pytest.raises(TypeError):
+        by_intention(d, PlayerTask(0), torch.tensor(1))              # the intention is a keyword
+    with pytest.raises(TypeError, match="takes no options"):
+        ige.plan(d, PlayerTask(0), planner=JointPlanner(), horizon=3)
+    with pytest.raises(TypeError, match="takes no options"):
+        by_intention(d, PlayerTask(0), intention=1, start=0)
+
+
+def test_lesions_only_compete_fails_in_dilemmas_only_cooperate_succeeds(tables):
     for name in "CD":
-        assert match_success(name, "only-compete", seeds=range(3)) <= 0.2
+        assert match_success(tables, name, "only-compete", seeds=range(3)) <= 0.2
     for name in "ACD":
-        assert match_success(name, "only-cooperate", seeds=range(3)) >= 0.6
+        assert match_success(tables, name, "only-cooperate", seeds=range(3)) >= 0.6
 
 
-def test_the_full_model_succeeds_more_in_both_coordination_games_than_in_both_dilemmas():
+def test_the_full_model_succeeds_more_in_both_coordination_games_than_in_both_dilemmas(tables):
     """Joint success averaged over 6 seeded 30-round matches: A and B both above C and D."""
-    rates = {name: match_success(name) for name in "ABCD"}
+    rates = {name: match_success(tables, name) for name in "ABCD"}
     assert min(rates["A"], rates["B"]) > max(rates["C"], rates["D"])
 
 
-def test_virtual_bargaining_infers_who_was_favoured_and_a_convention_forms_in_c():
+def test_virtual_bargaining_infers_who_was_favoured_and_a_convention_forms_in_c(tables):
     c = gg.make_game("C")
     blue, yellow = c.grid.starts
     top_left, top_right = c.grid.cells.index((0, 0)), c.grid.cells.index((0, 1))
@@ -240,12 +276,12 @@ def test_virtual_bargaining_infers_who_was_favoured_and_a_convention_forms_in_c(
     blue_round = ([c.start_state, c.state_index(top_left, yellow), c.state_index(top_right, yellow)],
                   [[N, STAY], [E, STAY], [S, W]])
     grid = gg.W_GRID.numpy()
-    assert gg.weight_posterior("C", [yellow_round]) @ grid > 0.6       # yellow went round: blue favoured
-    assert gg.weight_posterior("C", [blue_round]) @ grid < 0.4
-    assert gg.weight_posterior("C", [yellow_round, blue_round]) @ grid == pytest.approx(0.5)
+    assert gg.weight_posterior(tables["C"], [yellow_round]) @ grid > 0.6    # yellow went round: blue favoured
+    assert gg.weight_posterior(tables["C"], [blue_round]) @ grid < 0.4
+    assert gg.weight_posterior(tables["C"], [yellow_round, blue_round]) @ grid == pytest.approx(0.5)
     around = {True: [], False: []}
     for seed in SEEDS:
-        for r in gg.play_match("C", 30, seed=seed, lesion="only-cooperate").rounds:
+        for r in gg.play_match("C", 30, seed=seed, lesion="only-cooperate", tables=tables["C"]).rounds:
             if r.w != 0.5:
                 around[r.w > 0.5].append([(r.moves[:, i] == N).any() for i in (0, 1)])
     favours_blue, favours_yellow = np.mean(around[True], 0), np.mean(around[False], 0)
@@ -260,12 +296,12 @@ def cli(*args):
                           capture_output=True, text=True, timeout=120)
 
 
-def test_cli_json_contract():
+def test_cli_json_contract(tables):
     p = cli("D", "--rounds", "3", "--seed", "0", "--json")
     assert p.returncode == 0, p.stderr
     out = json.loads(p.stdout)
     assert out["game"] == "D" and len(out["rounds"]) == 3
-    reference = gg.play_match("D", 3, seed=0).to_json()
+    reference = gg.play_match("D", 3, seed=0, tables=tables["D"]).to_json()
     assert out["rounds"] == json.loads(json.dumps(reference["rounds"]))
     for r in out["rounds"]:
         assert isinstance(r["joint_success"], bool) and len(r["scores"]) == 2

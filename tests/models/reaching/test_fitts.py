@@ -152,7 +152,7 @@ def test_reach_task_arrival_frames_cost_indexing_and_errors():
         ReachTask("hand", targets, arrival_frames=[1, 2, 3])
     with pytest.raises(ValueError, match="hold_weight"):
         ReachTask("hand", targets, arrival_frames=3, hold_weight=-1.0)
-    with pytest.raises(ValueError, match="<= the body's horizon of 119 frames"):
+    with pytest.raises(ValueError, match="<= the body's horizon of 119 steps"):
         ILQG()(body, ReachTask("hand", targets, arrival_frames=130))
     with pytest.raises(ValueError, match="<= the horizon T=9"):
         task.cost(body, X[:, :10], U[:, :9], idx)

@@ -164,7 +164,8 @@ def test_enumeration_under_cache_equals_enumeration_without(scene, store, plans)
     with ige.handlers.cache(store=store) as c:
         cached = G.enumerated_posterior(scene, y)
         again = G.enumerated_posterior(scene, y)
-    assert c.misses == 0 and c.hits == 2
+    assert c.counts["plan"] == {"hits": 2, "misses": 0}          # the store already holds the plans
+    assert c.counts["ekf_precomputation"] == {"hits": 2, "misses": 0}   # ... and their EKF precomputation
     uncached = G.enumerated_posterior(scene, y)                            # plans from scratch
     torch.testing.assert_close(cached, again)
     torch.testing.assert_close(cached, uncached, atol=1e-6, rtol=0)

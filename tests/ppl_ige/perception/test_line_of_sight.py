@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 import torch
 
-from ppl_ige.models.btom import food_trucks as ft
 from ppl_ige.models.btom.data import load_exp1
+from ppl_ige.models.btom.trucks_world import TruckWorlds
 from ppl_ige.perception import percepts_of_hidden_spot, visibility_map, visible_fraction
 
 
@@ -48,7 +48,7 @@ def test_against_monte_carlo(viewer, target, walls):
 
 def test_percepts_match_the_authors_file():
     data = load_exp1()
-    body = ft.TruckWorlds.from_stimuli(data.stimuli)
+    body = TruckWorlds.from_stimuli(data.stimuli)
     ours = body.percepts()                                        # (L, C, W, O)
     theirs = torch.tensor(data.percepts["world_sets"]).permute(0, 2, 3, 1)   # (L, C, W, O)
     assert ours.shape == theirs.shape == (3, 76, 3, 4)

@@ -5,7 +5,6 @@ import pytest
 from scipy.stats import multivariate_normal
 
 import ppl_ige as ige
-from ppl_ige.planning.ilqg import Plan
 from ppl_ige.planning.local_models import (
     LearnedLocalModels,
     LinearGaussianController,
@@ -20,6 +19,7 @@ from ppl_ige.planning.local_models import (
     trajectory_distribution,
     trajectory_kl,
 )
+from ppl_ige.planning.plan import Plan
 from ppl_ige.planning.plans import StackedPlan, stack_plans
 
 

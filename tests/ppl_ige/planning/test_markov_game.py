@@ -8,7 +8,7 @@ import torch
 
 from ppl_ige.models.grid_games import make_game
 from ppl_ige.planning.level_k import level_zero_policy
-from ppl_ige.planning.markov_game import ACTIONS, MarkovGame, parse_grid, value_iteration
+from ppl_ige.planning.markov_game import ACTIONS, MarkovGame, mdp_value_iteration, parse_grid
 
 N, S, E, W, STAY = range(5)
 STEP = {N: (-1, 0), S: (1, 0), E: (0, 1), W: (0, -1), STAY: (0, 0)}
@@ -128,10 +128,10 @@ def test_a_round_without_a_goal_ends_after_15_moves():
     assert 15 in lengths
 
 
-def test_value_iteration_matches_discounted_shortest_paths():
+def test_mdp_value_iteration_matches_discounted_shortest_paths():
     d = make_game("D")
     P, R = d.solo_transition(0)
-    V = value_iteration(P, R, d.gamma).amax(-1)
+    V = mdp_value_iteration(P, R, discount=d.gamma).amax(-1)
     centre = -1 + 0.9 * (-1 + 10)                          # E then N into the centre B goal
     assert V[cell(d, (1, 3))].item() == pytest.approx(centre)
     assert V[cell(d, (1, 2))].item() == pytest.approx(-1 + 0.9 * (-1 + 10))   # W, W: the side goal
@@ -140,6 +140,20 @@ def test_value_iteration_matches_discounted_shortest_paths():
     pi0 = level_zero_policy(d, 0, beta=4.0)
     assert pi0[d.start_state, E] > pi0[d.start_state, W]   # alone, blue prefers the centre (8 > 7)
     assert centre > side
+
+
+def test_mdp_value_iteration_batches_over_leading_dimensions_with_the_action_axis_last():
+    d = make_game("D")
+    P, R = d.solo_transition(0)                                  # (S, A, S'), (S, A)
+    rewards = torch.stack([R, 2.0 * R, R - 1.0])                 # (3, S, A): one P shared
+    Q = mdp_value_iteration(P, rewards, discount=d.gamma)
+    assert Q.shape == (3,) + R.shape
+    for i in range(3):
+        torch.testing.assert_close(Q[i], mdp_value_iteration(P, rewards[i], discount=d.gamma))
+        torch.testing.assert_close(Q[i], mdp_value_iteration(P.expand(3, *P.shape), rewards,
+                                                             discount=d.gamma)[i])
+    with pytest.raises(TypeError):
+        mdp_value_iteration(P, R, d.gamma)                       # the discount is a keyword
 
 
 def test_parse_grid_and_game_reject_bad_maps():

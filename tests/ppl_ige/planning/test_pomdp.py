@@ -7,7 +7,7 @@ import torch
 
 from ppl_ige.agents import BeliefPlan, BeliefSupport, GridBeliefAgent
 from ppl_ige.planning.belief_grid import BeliefGrid
-from ppl_ige.planning.pomdp import GridPOMDP, belief_rewards, belief_transitions, value_iteration
+from ppl_ige.planning.pomdp import GridPOMDP, belief_grid_value_iteration, belief_rewards, belief_transitions
 
 
 def test_grid_points_and_barycentric_weights():
@@ -73,16 +73,16 @@ def test_value_iteration_matches_a_hand_solution():
     T = belief_transitions(pomdp, grid)
     R = belief_rewards(reward, grid)
     gamma = 0.9
-    Q1 = value_iteration(T, R, gamma, 1)[0, 0]
+    Q1 = belief_grid_value_iteration(T, R, discount=gamma, iterations=1)[0, 0]
     torch.testing.assert_close(Q1.double(), R[0, 0], atol=1e-6, rtol=0)
-    Q2 = value_iteration(T, R, gamma, 2)[0, 0].double()
+    Q2 = belief_grid_value_iteration(T, R, discount=gamma, iterations=2)[0, 0].double()
     # by hand: V1(b, 1) = max(0, 10 p - 1), V1(b, 0) = 0; moving 0 -> 1 reveals the world.
     assert Q2[g_half, 0, 1] == pytest.approx(-1 + gamma * 0.5 * 9, abs=1e-5)
     assert Q2[g_half, 0, 0] == pytest.approx(0.0, abs=1e-6)
     assert Q2[g_w0, 1, 2] == pytest.approx(9.0, abs=1e-5)
     assert Q2[g_w0, 1, 0] == pytest.approx(gamma * 9, abs=1e-5)
     assert Q2[g_half, 1, 2] == pytest.approx(4.0, abs=1e-5)                # -1 + 10 * 0.5, then unfinished
-    Q3 = value_iteration(T, R, gamma, 3)[0, 0].double()
+    Q3 = belief_grid_value_iteration(T, R, discount=gamma, iterations=3)[0, 0].double()
     # from cell 0: move (-1), then in world 0 eat (9) -> -1 + gamma * 0.5 * 9 = 3.05; V2(b,0) = 3.05
     assert Q3[g_half, 0, 0] == pytest.approx(gamma * 3.05, abs=1e-5)
 
@@ -177,7 +177,7 @@ def test_policy_is_the_interpolated_softmax_folded_into_observed_moves():
     for cell in range(C):
         qb = (lam[:, None] * q[0, 0, :, cell].double()).sum(0)
         pi = torch.softmax(2.0 * qb, -1)
-        got = agent.policy(torch.tensor(b), cell, world=0).probs.double()
+        got = agent.policy(torch.tensor(b), cell, 0).probs.double()
         want = pi if cell == 0 else torch.tensor([1.0, 0.0], dtype=torch.float64)
         torch.testing.assert_close(got, want, atol=1e-6, rtol=0)
     with pytest.raises(ValueError):

@@ -1,4 +1,4 @@
-"""Pictures of the food-truck inferences (report Fig. 6b): the grid, walls, trucks and path beside
+"""Pictures of the food-truck inferences (Baker et al. 2017, Fig. 6b): the grid, walls, trucks and path beside
 bar charts of the inferred desire and initial belief, and their change along the path.
 
 The backend is the caller's: the command line saves files (matplotlib picks Agg without a
@@ -10,7 +10,8 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 
-from .food_trucks import TRUCKS, WORLDS, FilterResult, FoodTruckScene, Scenario
+from .trucks_model import FilterResult, FoodTruckScene
+from .trucks_world import TRUCKS, WORLDS, Scenario
 
 __all__ = ["draw_grid", "plot_scenario", "plot_online"]
 
@@ -18,7 +19,10 @@ TRUCK_COLOURS = {"K": "#1f77b4", "L": "#ff7f0e", "M": "#2ca02c", "none": "#7f7f7
 
 
 def draw_grid(ax, scene: FoodTruckScene, scenario: Scenario) -> None:
-    """The 15x5 grid with the layout's walls, truck K, the hidden spot's content and the path."""
+    """The 15x5 grid with the layout's walls, truck K, the hidden spot's content and the path.
+
+    :param ax: the matplotlib axes to draw on.
+    """
     body = scene.body
     nx, ny = body.grid_size
     ax.set_xlim(0.5, nx + 0.5)
@@ -84,21 +88,23 @@ def plot_scenario(scene: FoodTruckScene, scenario: Scenario, result: FilterResul
 
 
 def plot_online(result: FilterResult, title: str = "", path: str | None = None):
-    """Posterior mean desire and initial belief after every move."""
-    fig, (ax_d, ax_b) = plt.subplots(1, 2, figsize=(9, 3))
+    """Posterior mean desire and initial belief after every move.
+
+    :param result: the scenario's posterior (rows: moves seen).
+    :param path: save the figure there when given.
+    :returns: the figure.
+    """
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3))
     t = np.arange(1, result.desire.shape[0] + 1)
-    for k, name in enumerate(TRUCKS):
-        ax_d.plot(t, result.desire[:, k].numpy(), "-o", ms=3, color=TRUCK_COLOURS[name], label=name)
-    ax_d.set_ylim(1, 7)
-    ax_d.set_xlabel("moves seen")
-    ax_d.set_ylabel("desire (1..7)")
-    ax_d.legend(fontsize=8)
-    for k, name in enumerate(WORLDS):
-        ax_b.plot(t, result.belief[:, k].numpy(), "-o", ms=3, color=TRUCK_COLOURS[name], label=name)
-    ax_b.set_ylim(0, 1)
-    ax_b.set_xlabel("moves seen")
-    ax_b.set_ylabel("initial belief")
-    ax_b.legend(fontsize=8)
+    panels = ((result.desire, TRUCKS, (1, 7), "desire (1..7)"),
+              (result.belief, WORLDS, (0, 1), "initial belief"))
+    for ax, (values, names, ylim, ylabel) in zip(axes, panels):
+        for k, name in enumerate(names):
+            ax.plot(t, values[:, k].numpy(), "-o", ms=3, color=TRUCK_COLOURS[name], label=name)
+        ax.set_ylim(*ylim)
+        ax.set_xlabel("moves seen")
+        ax.set_ylabel(ylabel)
+        ax.legend(fontsize=8)
     fig.suptitle(title, fontsize=9)
     fig.tight_layout()
     if path is not None:

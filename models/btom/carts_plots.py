@@ -13,7 +13,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.patches import Rectangle
 
-from .food_carts import LIMBO_ID, CartScenario, CartScene
+from .carts_world import LIMBO_ID, CartScenario, CartScene
 
 __all__ = ["draw_world", "plot_arrangements", "plot_online", "plot_scenario"]
 
@@ -42,7 +42,13 @@ def _offset_path(pts: np.ndarray, gap: float = 0.12) -> np.ndarray:
 def draw_world(ax, scene: CartScene, scenario: CartScenario | None = None, arrangement: str | None = None):
     """The 6x3 grid, walls in grey, cart spots (with carts, if ``arrangement`` such as "CAB"
     names what stands at the left, middle, right spot), and the scenario's path from the
-    entry cell (circle) to its last move (arrow head)."""
+    entry cell (circle) to its last move (arrow head).
+
+    :param ax: the matplotlib axes to draw on.
+    :param scenario: the path to draw, if any.
+    :param arrangement: the carts at the left, middle and right spot, if any.
+    :returns: ``ax``.
+    """
     free = set(scene.world.state_ids.tolist())
     for sid in range(1, 19):
         x, y = _xy(sid)
@@ -75,7 +81,12 @@ def draw_world(ax, scene: CartScene, scenario: CartScenario | None = None, arran
 
 
 def plot_arrangements(ax, scene: CartScene, probs, reference=None, label="model"):
-    """Bars: the posterior over the 6 arrangements (w1..w6); dots: ``reference`` if given."""
+    """Bars: the posterior over the 6 arrangements (w1..w6); dots: ``reference`` if given.
+
+    :param probs: (6,) the posterior.
+    :param reference: (6,) the authors' prediction, or None.
+    :returns: ``ax``.
+    """
     probs = np.asarray(probs, dtype=float)
     names = [f"{i}\n{a}" for i, a in zip(scene.arrangement_ids, scene.arrangement_labels)]
     ax.bar(range(6), probs, color="tab:blue", alpha=0.8, label=label)
@@ -90,7 +101,12 @@ def plot_arrangements(ax, scene: CartScene, probs, reference=None, label="model"
 
 
 def plot_online(ax, scene: CartScene, step_probs, action_labels):
-    """The posterior over arrangements after each action (rows of ``step_probs``, (T, 6))."""
+    """The posterior over arrangements after each action.
+
+    :param step_probs: (T, 6), row t: actions 0..t seen.
+    :param action_labels: T labels for the x axis.
+    :returns: ``ax``.
+    """
     step_probs = np.asarray(step_probs, dtype=float)
     for j in range(6):
         ax.plot(range(len(step_probs)), step_probs[:, j], marker="o", ms=3,
@@ -105,7 +121,12 @@ def plot_online(ax, scene: CartScene, step_probs, action_labels):
 
 
 def plot_scenario(scene: CartScene, scenario: CartScenario, probs, reference=None):
-    """A figure: the path in the world beside the bar chart of the posterior."""
+    """A figure: the path in the world beside the bar chart of the posterior.
+
+    :param probs: (6,) the posterior.
+    :param reference: (6,) the authors' prediction, or None.
+    :returns: the figure.
+    """
     fig, (left, right) = plt.subplots(1, 2, figsize=(9, 2.8), gridspec_kw={"width_ratios": [1.2, 1]})
     draw_world(left, scene, scenario)
     plot_arrangements(right, scene, probs, reference)

@@ -1,0 +1,92 @@
+"""The iLQG backward pass: a time-varying Riccati recursion on the local quadratic model."""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["backward_pass"]
+
+
+def backward_pass(A, B, lx, lu, lxx, luu, lux, lam, regularization="control", check=True):
+    """The iLQG backward pass (Todorov & Li 2005), vectorized over a batch of N problems.
+
+    Regularization (Tassa, Erez & Todorov 2012): ``regularization="control"`` solves with
+    ``Q_uu + lam I`` (Tassa's iLQG.m, regType 1), ``"state"`` with ``V_xx + lam I`` in the
+    gains' ``Q_uu`` and ``Q_ux``; the value update uses the unregularized ``Q`` (iLQG.m).
+
+    Each step works on the quadratic form over ``z = [dx; 1; du]``,
+    ``H = l_H + F^T V F`` with ``F = [[A, 0, B], [0, 1, 0]]`` and
+    ``V = [[V_xx, V_x], [V_x^T, .]]``, whose blocks are ``Q_xx, Q_x, Q_ux, Q_u, Q_uu``;
+    ``[K k] = -(Q_uu + reg)^{-1} [Q_ux Q_u]`` and ``V = M^T H M`` with
+    ``M = [[I, 0], [0, 1], [K, k]]`` (Tassa's ``V_x``, ``V_xx`` updates in one product).
+
+    :param A: (N, T, nx, nx) ``∂f/∂x``.
+    :param B: (N, T, nx, nu) ``∂f/∂u``.
+    :param lx, lu: cost gradients (N, T+1, nx), (N, T, nu); index T of the state terms is
+        the terminal cost.
+    :param lxx, luu, lux: cost Hessians (N, T+1, nx, nx), (N, T, nu, nu), (N, T, nu, nx).
+    :param lam: (N,) the Levenberg-Marquardt parameter.
+    :param regularization: ``"control"`` or ``"state"``.
+    :param check: test every ``Q_uu + reg`` for positive definiteness; False skips it (safe
+        for Gauss-Newton costs with ``l_uu > 0``, where every ``Q_uu`` is positive definite).
+    :returns: ``k`` (N, T, nu), ``K`` (N, T, nu, nx), ``dV`` (N, 2) (the expected reduction
+        is ``-alpha dV_1 - alpha^2 dV_2``) and ``ok`` (N,), False where some ``Q_uu + reg``
+        was not positive definite.
+    """
+    N, T, nx, nu = B.shape
+    na = nx + 1
+    nz = na + nu
+    F = np.zeros((N, T, na, nz))
+    F[:, :, :nx, :nx] = A
+    F[:, :, :nx, na:] = B
+    F[:, :, nx, nx] = 1.0
+    FT = np.swapaxes(F, -1, -2)
+    lH = np.zeros((N, T, nz, nz))
+    lH[:, :, :nx, :nx] = lxx[:, :T]
+    lH[:, :, na:, :nx] = lux
+    lH[:, :, :nx, na:] = np.swapaxes(lux, -1, -2)
+    lH[:, :, na:, na:] = luu
+    lH[:, :, nx, :nx] = lx[:, :T]
+    lH[:, :, :nx, nx] = lx[:, :T]
+    lH[:, :, nx, na:] = lu
+    lH[:, :, na:, nx] = lu
+    if regularization == "control":
+        reg_uu = np.broadcast_to((lam[:, None, None] * np.eye(nu))[:, None], (N, T, nu, nu))
+        reg_ux = None
+    elif regularization == "state":
+        BT = np.swapaxes(B, -1, -2)
+        reg_uu = lam[:, None, None, None] * (BT @ B)
+        reg_ux = np.zeros((N, T, nu, na))
+        reg_ux[..., :nx] = lam[:, None, None, None] * (BT @ A)
+    else:
+        raise ValueError(f"regularization must be 'control' or 'state', got {regularization!r}")
+    Kk = np.empty((N, T, nu, na))
+    Qu_uu = np.empty((N, T, nu, 1 + nu))
+    ok = np.ones(N, dtype=bool)
+    M = np.zeros((N, nz, na))
+    M[:, :na, :] = np.eye(na)
+    MT = np.swapaxes(M, -1, -2)
+    V = np.zeros((N, na, na))
+    V[:, :nx, :nx] = lxx[:, T]
+    V[:, :nx, nx] = V[:, nx, :nx] = lx[:, T]
+    for t in range(T - 1, -1, -1):
+        H = lH[:, t] + FT[:, t] @ V @ F[:, t]
+        Quu_r = H[:, na:, na:] + reg_uu[:, t]
+        if check:
+            try:
+                np.linalg.cholesky(Quu_r)
+            except np.linalg.LinAlgError:
+                bad = np.linalg.eigvalsh(Quu_r)[:, 0] <= 0
+                ok &= ~bad
+                Quu_r = np.where(bad[:, None, None], np.eye(nu), Quu_r)
+        rhs = H[:, na:, :na] if reg_ux is None else H[:, na:, :na] + reg_ux[:, t]
+        np.negative(np.linalg.inv(Quu_r) @ rhs, out=M[:, na:, :])  # inv: 6x6 SPD, faster than solve
+        Kk[:, t] = M[:, na:, :]
+        Qu_uu[:, t] = H[:, na:, nx:]
+        V = MT @ H @ M
+        V += np.swapaxes(V, -1, -2)
+        V *= 0.5
+    K, k = Kk[..., :nx], Kk[..., nx]
+    Qu, Quu = Qu_uu[..., 0], Qu_uu[..., 1:]
+    dV = np.stack([np.einsum("nti,nti->n", k, Qu), 0.5 * np.einsum("nti,ntij,ntj->n", k, Quu, k)], axis=-1)
+    return k, K, dV, ok
