@@ -10,17 +10,21 @@ submodule such as the command line's does not pay for Pyro and torch up front.
 
 import importlib
 
-__all__ = ["plan", "simulate", "act", "perceive", "update_belief", "handlers"]
+__all__ = ["plan", "simulate", "act", "perceive", "update_belief", "handlers", "goals", "protocols",
+           "threads"]
 __version__ = "0.1.0"
 
 _PRIMITIVES = {"plan", "simulate", "act", "perceive", "update_belief"}
+_SUBMODULES = {"handlers", "goals", "protocols", "threads", "agents", "distributions", "physics", "planning",
+               "inference",
+               "perception"}
 
 
 def __getattr__(name):
     if name in _PRIMITIVES:
         return getattr(importlib.import_module(".primitives", __name__), name)
-    if name == "handlers":
-        return importlib.import_module(".handlers", __name__)
+    if name in _SUBMODULES:
+        return importlib.import_module(f".{name}", __name__)
     raise AttributeError(f"module 'ppl_ige' has no attribute {name!r}")
 
 

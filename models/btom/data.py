@@ -104,10 +104,11 @@ def read_json(path: str | os.PathLike, needed_by: str = "") -> dict:
         raise ValueError(f"{path} is not valid JSON (not UTF-8 text: {e.reason})") from None
 
 
-def _read_all(data_dir, names: tuple, experiment: int) -> tuple[Path, list]:
+def _load(cls, data_dir, names: tuple, experiment: int):
+    """``cls`` of the parsed files ``names`` in the data directory, then ``directory=``."""
     directory = find_data_dir(data_dir)
     needed_by = f"Experiment {experiment} needs {', '.join(names)}"
-    return directory, [read_json(directory / name, needed_by) for name in names]
+    return cls(*(read_json(directory / name, needed_by) for name in names), directory=directory)
 
 
 def _model_key(model: str) -> str:
@@ -205,16 +206,10 @@ def load_exp1(data_dir: str | os.PathLike | None = None) -> Exp1Data:
     :raises DataNotFound: no data directory, or one of the three files is missing.
     :raises ValueError: a file is not valid JSON.
     """
-    directory, loaded = _read_all(data_dir, EXP1_FILES, 1)
-    return Exp1Data(*loaded, directory=directory)
+    return _load(Exp1Data, data_dir, EXP1_FILES, 1)
 
 
 def load_exp2(data_dir: str | os.PathLike | None = None) -> Exp2Data:
-    """Read Experiment 2's stimuli and reference predictions.
-
-    :param data_dir: the data directory (default: see :func:`find_data_dir`).
-    :raises DataNotFound: no data directory, or one of the two files is missing.
-    :raises ValueError: a file is not valid JSON.
-    """
-    directory, loaded = _read_all(data_dir, EXP2_FILES, 2)
-    return Exp2Data(*loaded, directory=directory)
+    """Read Experiment 2's stimuli and reference predictions (``data_dir`` and the errors as for
+    :func:`load_exp1`, the two files in place of three)."""
+    return _load(Exp2Data, data_dir, EXP2_FILES, 2)

@@ -3,32 +3,7 @@
 
 from __future__ import annotations
 
-import argparse
-import math
-
-from ..cli import add_command
-
-
-def _positive_int(text):
-    """``argparse`` type: an integer >= 1."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
-    return value
-
-
-def _non_negative_float(text):
-    """``argparse`` type: a finite number >= 0."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not math.isfinite(value) or value < 0:
-        raise argparse.ArgumentTypeError(f"expected a finite number >= 0, got {text!r}")
-    return value
+from ..cli import add_command, finite_at_least, integer_at_least
 
 
 def register(subparsers) -> None:
@@ -42,12 +17,12 @@ def register(subparsers) -> None:
                                 "other's intention (cooperate / compete) move by move and reciprocate.",
                     seed_help="random seed (opening intentions, moves)", json_help="print one JSON object")
     p.add_argument("game", choices=["A", "B", "C", "D"], help="A, B: coordination games; C, D: dilemmas")
-    p.add_argument("--rounds", type=_positive_int, default=30, help="rounds to play (default 30)")
+    p.add_argument("--rounds", type=integer_at_least(1), default=30, help="rounds to play (default 30)")
     p.add_argument("--lesion", choices=["only-cooperate", "only-compete"], default=None,
                    help="fix both players' intention (the paper's lesioned models)")
-    p.add_argument("--beta", type=_non_negative_float, default=4.0,
+    p.add_argument("--beta", type=finite_at_least(0), default=4.0,
                    help="inverse temperature of the Boltzmann policies (default 4)")
-    p.add_argument("--norm-bonus", type=_non_negative_float, default=0.0,
+    p.add_argument("--norm-bonus", type=finite_at_least(0), default=0.0,
                    help="weight of the norm bonus (counts of past joint actions added to the joint Q)")
     p.set_defaults(func=run)
 
