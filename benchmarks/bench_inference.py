@@ -39,6 +39,7 @@ from ppl_ige.models.reaching.continuous import (
     synthetic_reach_to,
     table_rectangle,
 )
+from ppl_ige.threads import torch_threads
 
 
 def tv(p, q):
@@ -184,14 +185,17 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--small", action="store_true", help="few reaches and particles (a smoke run)")
     parser.add_argument("--sections", default="1,2,3,4", help="comma-separated section numbers")
+    parser.add_argument("--torch-threads", type=int, default=1,
+                        help="torch intra-op threads around the work (default 1, as the ppl-ige commands)")
     args = parser.parse_args(argv)
     small = args.small or os.environ.get("PPL_IGE_SMALL") == "1"
-    scene = ReachingScene.default()
-    plans, t = timed(plan_all_goals, scene)
-    print(f"# Inference benchmark (torch threads: {torch.get_num_threads()}; 16 plans in {t:.2f} s)")
-    sections = {"1": discrete, "2": continuous, "3": noise_scale, "4": lock_in}
-    for key in args.sections.split(","):
-        sections[key.strip()](scene, plans, small)
+    with torch_threads(args.torch_threads):
+        scene = ReachingScene.default()
+        plans, t = timed(plan_all_goals, scene)
+        print(f"# Inference benchmark (torch threads: {torch.get_num_threads()}; 16 plans in {t:.2f} s)")
+        sections = {"1": discrete, "2": continuous, "3": noise_scale, "4": lock_in}
+        for key in args.sections.split(","):
+            sections[key.strip()](scene, plans, small)
 
 
 if __name__ == "__main__":

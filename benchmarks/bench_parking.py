@@ -1,11 +1,12 @@
 """Speed of the parking domain and of coordinated reaching.
 
-    python benchmarks/bench_parking.py [--repeats N]
+    python benchmarks/bench_parking.py [--repeats N] [--torch-threads 1]
 
 Prints: planning every spot of the built-in lot from cold (iLQG, first call in the process,
 imports and model building excluded); one new frame's posterior update over the spots
-(``TrajectoryFilter.update``); a whole online inference after planning (one EKF pass);
-enumeration of the parking model on a whole drive (plans cached); the wall time of
+(``TrajectoryFilter.update``); the EKF's precomputation over the plans; a whole online
+inference after planning (one EKF pass, precomputation cached); enumeration of the goal
+model on a whole drive (plans and precomputation cached); the wall time of
 ``ppl-ige park --json`` and ``ppl-ige coordinate-reach --json`` (start-up included); one
 coordinated-reaching run in process. Timings are medians over ``--repeats``.
 """
@@ -33,7 +34,16 @@ def _median(fn, repeats):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--torch-threads", type=int, default=1,
+                    help="torch intra-op threads around the work (default 1, as the ppl-ige commands)")
     args = ap.parse_args()
+    from ppl_ige.threads import torch_threads
+
+    with torch_threads(args.torch_threads):
+        return run(args)
+
+
+def run(args):
 
     import ppl_ige as ige
     from ppl_ige import goals as G
@@ -55,9 +65,11 @@ def main():
         for t in range(10):
             f.update(torch.as_tensor(y[t]))
     per_frame = _median(one_frame, args.repeats) / 10
-    online = _median(lambda: G.online_posterior(scene, y, plans), args.repeats)
+    args_ekf = (plans, scene.sensor, scene.motion_noise)
+    precompute = _median(lambda: TrajectoryLikelihood(*args_ekf, frames=scene.frames), args.repeats)
     with ige.handlers.cache():
         G.plan_all_goals(scene)
+        online = _median(lambda: G.online_posterior(scene, y, plans), args.repeats)
         enum = _median(lambda: G.enumerated_posterior(scene, y), args.repeats)
     coord = _median(lambda: cr.coordinate(seed=0), max(1, args.repeats // 2))
 
@@ -72,8 +84,9 @@ def main():
     print(f"plan all spots, cold (first call):       {cold:8.3f} s  (iterations {plans.iterations.tolist()})")
     print(f"plan all spots, again (median):          {warm:8.3f} s")
     print(f"one frame's posterior update ({scene.n_spots} spots):  {1e3 * per_frame:8.3f} ms")
-    print(f"online inference, whole drive:           {1e3 * online:8.3f} ms")
-    print(f"enumerate, whole drive (plans cached):   {enum:8.3f} s")
+    print(f"EKF precomputation ({scene.n_spots} plans):        {1e3 * precompute:8.3f} ms")
+    print(f"online inference, whole drive (EKF cached): {1e3 * online:5.3f} ms")
+    print(f"enumerate, whole drive (plans and EKF cached): {enum:6.3f} s")
     print(f"coordinate(seed=0), in process:          {coord:8.3f} s")
     print(f"ppl-ige park --spot 4 --json (wall):     {park_cli:8.3f} s")
     print(f"ppl-ige coordinate-reach --json (wall):  {coord_cli:8.3f} s")

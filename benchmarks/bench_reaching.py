@@ -51,49 +51,50 @@ def bench_inference(scene, repeats):
               f"max final hand error {plans.final_error.max() * 1e3:.2f} mm; "
               f"iterations {plans.iterations.tolist()}")
         y = G.synthetic_observations(scene, 13, seed=0, plans=plans)
+    # Outside the cache up to the enumeration, so the EKF precomputation is not memoized.
+    args = (plans, scene.sensor, scene.motion_noise)
 
-        args = (plans, scene.sensor, scene.motion_noise)
+    def precompute():                                   # no store: computed every time
+        trajectory.TrajectoryLikelihood(*args, frames=scene.frames)
 
-        def precompute():                                   # no store: computed every time
-            trajectory.TrajectoryLikelihood(*args, frames=scene.frames)
+    med, best = median_time(precompute, max(3, repeats // 4))
+    print(f"EKF precomputation for 16 plans (nominal h, H, covariances, gains; once per plan set): "
+          f"median {med * 1e3:.1f} ms, best {best * 1e3:.1f} ms")
+    arrays = [torch.as_tensor(getattr(plans, k)) for k in ("states", "A", "B", "gains")]
+    med_key, best_key = median_time(lambda: precomputation_key(*arrays, *args[1:], scene.frames), repeats)
+    memo: dict = {}
+    trajectory.TrajectoryLikelihood(*args, frames=scene.frames, store=memo)
+    med_hit, best_hit = median_time(
+        lambda: trajectory.TrajectoryLikelihood(*args, frames=scene.frames, store=memo), repeats)
+    print(f"its content key (fingerprint of the plans' states, A, B, gains, sensor, noise, frames): "
+          f"median {med_key * 1e3:.2f} ms, best {best_key * 1e3:.2f} ms ({100 * med_key / med:.0f}% of "
+          f"the precomputation); a memo hit (store=): median {med_hit * 1e3:.2f} ms")
+    track = trajectory.TrajectoryLikelihood(*args, frames=scene.frames)
+    log_prior = torch.log(scene.goal_probs)
 
-        med, best = median_time(precompute, max(3, repeats // 4))
-        print(f"EKF precomputation for 16 plans (nominal h, H, covariances, gains; once per plan set): "
-              f"median {med * 1e3:.1f} ms, best {best * 1e3:.1f} ms")
-        arrays = [torch.as_tensor(getattr(plans, k)) for k in ("states", "A", "B", "gains")]
-        med_key, best_key = median_time(lambda: precomputation_key(*arrays, *args[1:], scene.frames), repeats)
-        memo: dict = {}
-        trajectory.TrajectoryLikelihood(*args, frames=scene.frames, store=memo)
-        med_hit, best_hit = median_time(
-            lambda: trajectory.TrajectoryLikelihood(*args, frames=scene.frames, store=memo), repeats)
-        print(f"its content key (fingerprint of the plans' states, A, B, gains, sensor, noise, frames): "
-              f"median {med_key * 1e3:.2f} ms, best {best_key * 1e3:.2f} ms ({100 * med_key / med:.0f}% of "
-              f"the precomputation); a memo hit (store=): median {med_hit * 1e3:.2f} ms")
-        track = trajectory.TrajectoryLikelihood(*args, frames=scene.frames)
-        log_prior = torch.log(scene.goal_probs)
+    per_frame = []
+    for _ in range(repeats):
+        filt = track.filter()
+        for row in y:
+            t0 = time.perf_counter()
+            filt.update(row)
+            torch.softmax(log_prior + filt.log_likelihood, 0)
+            per_frame.append(time.perf_counter() - t0)
+    print(f"one new frame's posterior update over 16 targets (TrajectoryFilter.update + softmax): "
+          f"median {np.median(per_frame) * 1e6:.0f} us, "
+          f"95th percentile {np.percentile(per_frame, 95) * 1e6:.0f} us")
 
-        per_frame = []
-        for _ in range(repeats):
-            filt = track.filter()
-            for row in y:
-                t0 = time.perf_counter()
-                filt.update(row)
-                torch.softmax(log_prior + filt.log_likelihood, 0)
-                per_frame.append(time.perf_counter() - t0)
-        print(f"one new frame's posterior update over 16 targets (TrajectoryFilter.update + softmax): "
-              f"median {np.median(per_frame) * 1e6:.0f} us, "
-              f"95th percentile {np.percentile(per_frame, 95) * 1e6:.0f} us")
+    def online():
+        ll = track.log_likelihoods(y)
+        return torch.softmax(log_prior[:, None] + ll.cumsum(-1), 0).T
 
-        def online():
-            ll = track.log_likelihoods(y)
-            return torch.softmax(log_prior[:, None] + ll.cumsum(-1), 0).T
-
-        med, best = median_time(online, repeats)
-        print(f"whole {scene.frames}-frame online inference after planning (fast path, EKF precomputed): "
-              f"median {med * 1e3:.1f} ms, best {best * 1e3:.1f} ms")
-        med, best = median_time(lambda: G.online_posterior(scene, y, plans), max(3, repeats // 4))
-        print(f"whole {scene.frames}-frame online inference after planning, EKF precomputation included "
-              f"(ppl_ige.goals.online_posterior): median {med * 1e3:.1f} ms, best {best * 1e3:.1f} ms")
+    med, best = median_time(online, repeats)
+    print(f"whole {scene.frames}-frame online inference after planning (fast path, EKF precomputed): "
+          f"median {med * 1e3:.1f} ms, best {best * 1e3:.1f} ms")
+    med, best = median_time(lambda: G.online_posterior(scene, y, plans), max(3, repeats // 4))
+    print(f"whole {scene.frames}-frame online inference after planning, EKF precomputation included "
+          f"(ppl_ige.goals.online_posterior): median {med * 1e3:.1f} ms, best {best * 1e3:.1f} ms")
+    with ige.handlers.cache(store=cache.store) as cache:       # plans and EKF precomputation memoized
         med, best = median_time(lambda: G.enumerated_posterior(scene, y), max(3, repeats // 2))
         print(f"whole {scene.frames}-frame inference by ppl_ige.inference.enumerate of the Pyro model "
               f"({scene.frames} sites, plans from the cache): median {med * 1e3:.1f} ms, "

@@ -6,6 +6,7 @@ import numpy as np
 import torch
 
 from ppl_ige.distributions import TrajectoryLikelihood
+from ppl_ige.inference import enumerate as enumerate_posterior
 
 from .program import goal_model
 
@@ -20,8 +21,6 @@ def plan_all_goals(scene):
 def enumerated_posterior(scene, observed) -> torch.Tensor:
     """``P(goal | frames 0..t)`` for every observed frame t, by ``ppl_ige.inference.enumerate``
     of :func:`~ppl_ige.goals.goal_model`, shape (n, K)."""
-    from ppl_ige.inference import enumerate as enumerate_posterior
-
     post = enumerate_posterior(goal_model, scene, observed, max_plate_nesting=0)
     return post.step_probs(scene.goal_name)
 

@@ -3,17 +3,19 @@
 A key names the implementation that ran and every argument it ran on, so that a plan
 computed under one model is never served to a lesioned one (docs/architecture.md, "The
 one idea: primitives are Pyro effects"). Arrays are hashed in place (no copy) with
-SHA-256, which CPUs accelerate: a key over a 16-goal plan's arrays (4.6 MB) costs a few
-milliseconds.
+XXH3-128 (the ``xxhash`` package): a key over a 16-goal plan's arrays (4.6 MB) costs about
+0.1 ms (SHA-256 took 3 ms), which matters because the EKF's precomputation is looked up by
+such a key every time a model scores a plan. The hash is not cryptographic: keys tell
+apart the values a program computes, not values crafted to collide.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import hashlib
 
 import numpy as np
 import torch
+import xxhash
 
 
 def fingerprint(obj) -> str:
@@ -24,9 +26,9 @@ def fingerprint(obj) -> str:
     functions and classes by their qualified name. Anything else must be a plain Python
     value (numbers, strings, tuples, lists, dicts), else ``TypeError``.
     """
-    h = hashlib.sha256()
+    h = xxhash.xxh3_128()
     _feed(h, obj)
-    return h.hexdigest()[:32]
+    return h.hexdigest()
 
 
 def _feed_array(h, kind: str, a: np.ndarray) -> None:

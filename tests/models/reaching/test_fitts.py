@@ -20,20 +20,6 @@ def scene():
     return dataclasses.replace(R.ReachingScene.default(), movement_time=dict(FITTS))
 
 
-@pytest.fixture(scope="module")
-def store(scene):
-    store = {}
-    with ige.handlers.cache(store=store):
-        G.plan_all_goals(scene)
-    return store
-
-
-@pytest.fixture(scope="module")
-def plans(scene, store):
-    with ige.handlers.cache(store=store):
-        return G.plan_all_goals(scene)
-
-
 def test_arrival_frames_follow_fitts_law_and_grow_with_distance(scene):
     body = scene.body
     hand0 = body.site_positions(scene.start, "hand")[0]  # mj_kinematics at the start pose

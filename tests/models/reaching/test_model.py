@@ -21,21 +21,6 @@ def scene():
     return dataclasses.replace(R.ReachingScene.default(), frames=FRAMES)
 
 
-@pytest.fixture(scope="module")
-def store(scene):
-    """One cache store shared by the tests: the 16 plans are made once."""
-    store = {}
-    with ige.handlers.cache(store=store):
-        G.plan_all_goals(scene)
-    return store
-
-
-@pytest.fixture(scope="module")
-def plans(scene, store):
-    with ige.handlers.cache(store=store):
-        return G.plan_all_goals(scene)
-
-
 def test_target_numbering():
     assert R.target_index(1, 2) == 6 and R.target_index(3, 3) == 15
     assert R.target_row_col(13) == (3, 1)
