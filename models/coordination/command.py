@@ -8,7 +8,7 @@ the arm with the smaller cost advantage replans toward the other one (receding h
 
 from __future__ import annotations
 
-from ..cli import CliError, add_command
+from ..cli import CliError, add_command, integer_at_least
 
 
 def register(subparsers) -> None:
@@ -16,7 +16,7 @@ def register(subparsers) -> None:
                     help="two arms infer each other's target and coordinate (the report's Fig. 8a)",
                     doc=__doc__, seed_help="random seed of the noisy reaches",
                     plot_help="write a figure of the paths and the intentions over time (PNG)")
-    p.add_argument("--replan-every", type=int, default=10, metavar="N",
+    p.add_argument("--replan-every", type=integer_at_least(1), default=10, metavar="N",
                    help="frames between replanning points (default 10)")
     p.set_defaults(func=run)
 
@@ -46,25 +46,17 @@ def _summary(scene, run):
 def run(args) -> int:
     import sys
 
-    from ..cli import print_json
+    from ..cli import print_json, save_figure
     from . import model as cr
 
-    if args.replan_every < 1:
-        raise CliError(f"--replan-every must be >= 1, got {args.replan_every}")
     scene = cr.CoordinationScene(replan_every=args.replan_every)
     if args.replan_every >= scene.frames:
         raise CliError(f"--replan-every {args.replan_every}: must be below the scene's {scene.frames} frames")
     result = cr.coordinate(scene, seed=args.seed, progress=not args.json and sys.stderr.isatty())
     if args.plot:
-        import matplotlib
-
-        matplotlib.use("Agg")
         from .plots import plot_run
 
-        try:
-            plot_run(scene, result, path=args.plot)
-        except OSError as e:
-            raise CliError(f"--plot: cannot write {args.plot}: {e}") from None
+        save_figure(plot_run, args.plot, scene, result)
     if args.json:
         print_json(result.to_json())
     else:
