@@ -6,12 +6,13 @@ scene classes convert to and from plain dicts and use these two functions for th
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import sys
 from importlib import resources
 from pathlib import Path
 from typing import ClassVar
+
+from ppl_ige.descriptions import check_known_keys
 
 
 def read_scene_json(path) -> dict:
@@ -61,12 +62,7 @@ class JsonScene:
         :raises ValueError: not a dict, an unknown key (the known ones are listed), or a
             missing required key.
         """
-        if not isinstance(d, dict):
-            raise ValueError("scene: expected a JSON object")
-        known = {f.name for f in dataclasses.fields(cls) if f.init}
-        unknown = sorted(set(d) - known)
-        if unknown:
-            raise ValueError(f"scene: unknown keys {unknown}; known keys are {sorted(known)}")
+        check_known_keys(cls, d, "scene")
         missing = sorted(k for k in required if k not in d)
         if missing:
             raise ValueError(f"scene: missing keys {missing}")

@@ -36,6 +36,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from ..descriptions import check_known_keys
 from .world import Body
 
 __all__ = ["ArmDescription", "build_arm", "default_targets", "JOINT_NAMES", "TARGET_ROWS", "TARGET_COLS"]
@@ -143,10 +144,7 @@ class ArmDescription:
     @classmethod
     def from_dict(cls, d: dict) -> "ArmDescription":
         """Inverse of :meth:`to_dict`; unknown keys raise ``ValueError``."""
-        names = {f.name for f in dataclasses.fields(cls)}
-        unknown = sorted(set(d) - names)
-        if unknown:
-            raise ValueError(f"unknown arm description keys {unknown}; known: {sorted(names)}")
+        check_known_keys(cls, d, "arm description")
         return cls(**d)
 
 

@@ -35,6 +35,8 @@ from dataclasses import asdict, dataclass, fields
 import mujoco
 import numpy as np
 
+from ..descriptions import check_known_keys
+
 __all__ = ["CarDescription", "build_car", "car_body", "CAR_CONTROLS", "CAR_SITES"]
 
 CAR_CONTROLS = ("speed", "steer", "rear_tire", "front_tire")
@@ -85,10 +87,7 @@ class CarDescription:
 
     @classmethod
     def from_dict(cls, d: dict) -> "CarDescription":
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(d) - known)
-        if unknown:
-            raise ValueError(f"CarDescription: unknown keys {unknown}")
+        check_known_keys(cls, d, "CarDescription")
         return cls(**{k: float(v) for k, v in d.items()})
 
 

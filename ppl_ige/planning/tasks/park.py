@@ -10,6 +10,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ...descriptions import check_known_keys
+
 __all__ = ["ParkingCosts", "ParkTask"]
 
 
@@ -66,10 +68,7 @@ class ParkingCosts:
 
     @classmethod
     def from_dict(cls, d: dict) -> "ParkingCosts":
-        known = {f.name for f in dataclasses.fields(cls)}
-        unknown = sorted(set(d) - known)
-        if unknown:
-            raise ValueError(f"ParkingCosts: unknown keys {unknown}")
+        check_known_keys(cls, d, "ParkingCosts")
         return cls(**{k: float(v) for k, v in d.items()})
 
 

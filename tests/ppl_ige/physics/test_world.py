@@ -179,7 +179,7 @@ def test_arm_description_round_trips_through_json():
 
 
 def test_bad_inputs_raise_clear_errors(arm):
-    with pytest.raises(ValueError, match="unknown arm description keys"):
+    with pytest.raises(ValueError, match="arm description: unknown keys"):
         ArmDescription.from_dict({"elbow_length": 0.3})
     with pytest.raises(ValueError, match="6 entries"):
         ArmDescription(damping=(1.0, 1.0))
