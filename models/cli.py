@@ -35,34 +35,30 @@ class _Parser(argparse.ArgumentParser):
         raise CliError(f"{self.prog}: {message}")
 
 
-def integer_at_least(minimum: int):
-    """An argparse type: an integer >= ``minimum``."""
+def _number_at_least(convert, minimum, what: str):
+    """An argparse type: ``convert(text)``, finite and >= ``minimum``."""
 
-    def parse(text: str) -> int:
+    def parse(text: str):
+        message = f"must be {what} >= {minimum:g}, got {text!r}"
         try:
-            value = int(text)
+            value = convert(text)
         except ValueError:
-            raise argparse.ArgumentTypeError(f"must be an integer >= {minimum}, got {text!r}") from None
-        if value < minimum:
-            raise argparse.ArgumentTypeError(f"must be an integer >= {minimum}, got {text!r}")
+            raise argparse.ArgumentTypeError(message) from None
+        if not math.isfinite(value) or value < minimum:
+            raise argparse.ArgumentTypeError(message)
         return value
 
     return parse
+
+
+def integer_at_least(minimum: int):
+    """An argparse type: an integer >= ``minimum``."""
+    return _number_at_least(int, minimum, "an integer")
 
 
 def finite_at_least(minimum: float):
     """An argparse type: a finite number >= ``minimum``."""
-
-    def parse(text: str) -> float:
-        try:
-            value = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
-        if not math.isfinite(value) or value < minimum:
-            raise argparse.ArgumentTypeError(f"must be a finite number >= {minimum:g}, got {text!r}")
-        return value
-
-    return parse
+    return _number_at_least(float, minimum, "a finite number")
 
 
 seed = integer_at_least(0)

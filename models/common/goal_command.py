@@ -68,7 +68,7 @@ def read_frames_csv(path: str, columns: tuple, frames: int, option: str = "--obs
     return out
 
 
-def infer_goal(scene, observed, method: str = "enumerate", particles: int = 20000, seed: int = 0):
+def posterior_by_method(scene, observed, method: str = "enumerate", particles: int = 20000, seed: int = 0):
     """``P(goal | frames 0..t)`` (n, K) of :func:`ppl_ige.goals.goal_model` by ``method``."""
     from ppl_ige.goals import enumerated_posterior, goal_model
 
@@ -107,7 +107,7 @@ def plan_and_infer(scene, observed=None, goal: int | None = None, seed: int = 0,
                 goal = int(np.random.default_rng(seed).integers(scene.n_goals))
             observed, states = synthetic_observations(scene, goal, seed, plans=plans, return_states=True)
         t0 = time.perf_counter()
-        probs = infer_goal(scene, observed, method, particles, seed).numpy().astype(np.float64)
+        probs = posterior_by_method(scene, observed, method, particles, seed).numpy().astype(np.float64)
         t_infer = time.perf_counter() - t0
     return {"plans": plans, "goal": goal, "observed": observed, "states": states,
             "probs": probs / probs.sum(-1, keepdims=True), "timing": {"plan": t_plan, "infer": t_infer}}
