@@ -7,11 +7,18 @@ row 0 nearest the body, column 0 on the left hand's side. With --json: one objec
 targets, hand_start, dt, frames, observed_frames, true_target, posterior (one row of 16
 probabilities per observed frame) and timing_s {plan, infer} ("plan": the wall time to plan
 all 16 targets from cold in this process).
+
+With --mjcf FILE.xml (or a scene file with an "mjcf" key) the body is your own MuJoCo
+model: --site names the site (or body) that reaches, --targets a CSV (header x,y,z, one row
+per target, metres, world frame) and --start optionally a CSV (a header naming joints, one
+row of their positions). Targets are then numbered by their row, 0-based (--target K), every
+target is checked to be within the site's reach first, and --json adds mjcf, site and
+reached (per target: whether its plan got there).
 """
 
 from __future__ import annotations
 
-from ..cli import CliError, add_command
+from ..cli import CliError, add_command, integer_at_least
 from ..common.goal_command import (
     add_inference_options,
     leading_goals,
@@ -31,11 +38,27 @@ def register(subparsers) -> None:
                     plot_help="write a figure of the scene and the posterior (PNG)")
     p.add_argument("--scene", metavar="FILE.json", help="scene file (default: the built-in scene)")
     p.add_argument("--target", metavar="ROW,COL",
-                   help="target of the simulated reach, row and column 0..3 (default: drawn with --seed)")
+                   help="target of the simulated reach, row and column 0..3; with a user's model (--mjcf) K, "
+                        "the target's 0-based row of --targets (default: drawn with --seed)")
     p.add_argument("--observations", metavar="FILE.csv",
                    help="observed hand positions instead of a simulated reach: header x,y,z, one row per "
                         "frame, metres, in the scene's frame; empty or NaN cells where the hand was lost; "
                         "fewer rows than the scene's frames are the reach so far")
+    p.add_argument("--mjcf", metavar="FILE.xml",
+                   help="your own MuJoCo model (MJCF) instead of the built-in arm; needs --site and "
+                        "--targets")
+    p.add_argument("--site", metavar="NAME",
+                   help="with --mjcf: the site (or body) that reaches and is observed")
+    p.add_argument("--targets", metavar="FILE.csv",
+                   help="with --mjcf: the targets, header x,y,z, one row per target, metres, world frame")
+    p.add_argument("--frame-skip", type=integer_at_least(1), metavar="N",
+                   help="with --mjcf: mj_step calls per control step (default: steps of about 10 ms)")
+    p.add_argument("--horizon", type=integer_at_least(1), metavar="T",
+                   help="with --mjcf: control steps of a plan (default: about one second); a weak or "
+                        "slow body needs more")
+    p.add_argument("--start", metavar="FILE.csv",
+                   help="with --mjcf: the start pose, a header naming hinge/slide joints and one row of "
+                        "their positions (others keep keyframe 0 or qpos0)")
     add_inference_options(p)
     p.set_defaults(func=run)
 
@@ -79,8 +102,12 @@ def run(args) -> int:
     import torch
 
     from ..cli import print_json, save_figure
+    from .mjcf_command import run_user_model, user_model_scene
     from .scene import N_TARGETS, ReachingScene, target_index
 
+    user_scene = user_model_scene(args)
+    if user_scene is not None:
+        return run_user_model(args, user_scene)
     try:
         scene = ReachingScene.load(args.scene) if args.scene else ReachingScene.default()
     except ValueError as e:

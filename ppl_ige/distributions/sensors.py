@@ -103,12 +103,14 @@ class Sensor:
     """Tracked points of a body, seen with Gaussian noise: ``y = h(x) + m``.
 
     ``h(x)`` stacks the world positions of ``sites`` (``body.kinematics.forward`` on the
-    joint angles ``q = x[:nq]``, pytorch-kinematics on the same MuJoCo model) into
-    ``m = 3 * len(sites)`` coordinates; ``∂h/∂x = [∂p/∂q, 0]`` from its Jacobians.
+    joint positions ``q = x[:nq]``, torch kinematics of the same MuJoCo model) into
+    ``m = 3 * len(sites)`` coordinates; ``∂h/∂x = [∂p/∂q, 0]`` from its Jacobians, with
+    respect to the state's tangent coordinates (``ndx = 2 nv + na``: ``∂p/∂q`` has one
+    column per dof, as ``mj_jacSite``; :mod:`ppl_ige.physics.tangent`).
     ``m ~ N(0, noise_std² I)``; about 1.5 cm suits a Kinect's skeleton tracking.
 
     :param body: a ``ppl_ige.physics`` body with ``kinematics`` (``forward(q) -> (..., n, 3)``
-        and ``jacobian(q) -> (..., n, 3, nq)`` over ``body.tracked_sites``).
+        and ``jacobian(q) -> (..., n, 3, nv)`` over ``body.tracked_sites``).
     :param sites: names of the tracked sites (a subset of ``body.tracked_sites``), default
         the first tracked site (the hand).
     :param noise_std: observation noise std in metres (scalar, or one per coordinate).
@@ -123,8 +125,8 @@ class Sensor:
         self.body = body
         self.sites = sites
         self.kinematics = body.kinematics
-        self.nq = body.model.nq
-        self.nx = body.nx
+        self.nq, self.nv = body.model.nq, body.model.nv
+        self.nx, self.ndx = body.nx, body.ndx
         self._index = torch.tensor([tracked.index(s) for s in sites])
         self.dim = 3 * len(sites)
         self.noise_std = noise_std if np.isscalar(noise_std) else tuple(float(v) for v in noise_std)
@@ -141,10 +143,10 @@ class Sensor:
         return p.reshape(*p.shape[:-2], self.dim)
 
     def _jacobians(self, J) -> torch.Tensor:
-        """All tracked sites' ``∂p/∂q`` (..., S, 3, nq) -> this sensor's ``∂h/∂x``, (..., m, nx)."""
+        """All tracked sites' ``∂p/∂q`` (..., S, 3, nv) -> this sensor's ``∂h/∂x``, (..., m, ndx)."""
         J = torch.as_tensor(J, dtype=DTYPE)[..., self._index, :, :]
-        J = J.reshape(*J.shape[:-3], self.dim, self.nq)
-        return torch.cat([J, J.new_zeros(*J.shape[:-1], self.nx - self.nq)], -1)
+        J = J.reshape(*J.shape[:-3], self.dim, self.nv)
+        return torch.cat([J, J.new_zeros(*J.shape[:-1], self.ndx - self.nv)], -1)
 
     def observe(self, states: torch.Tensor) -> torch.Tensor:
         """``h(x)``: the sites' positions.
@@ -158,7 +160,7 @@ class Sensor:
         """``∂h/∂x``, zero in the velocities.
 
         :param states: (..., nx).
-        :returns: (..., 3 * n_sites, nx).
+        :returns: (..., 3 * n_sites, ndx).
         """
         return self._jacobians(self.kinematics.jacobian(self._q(states)))
 
@@ -166,10 +168,23 @@ class Sensor:
         """:meth:`observe` and :meth:`jacobian` from one forward-kinematics pass.
 
         :param states: (..., nx).
-        :returns: ``h(x)`` (..., m) and ``∂h/∂x`` (..., m, nx).
+        :returns: ``h(x)`` (..., m) and ``∂h/∂x`` (..., m, ndx).
         """
         p, J = self.kinematics.forward_and_jacobian(self._q(states))
         return self._positions(p), self._jacobians(J)
+
+    def displaced(self, states: torch.Tensor, delta: torch.Tensor) -> torch.Tensor:
+        """``x ⊕ δ``: states moved by tangent-space deviations (``mj_integratePos`` where the
+        body has quaternions, plain addition otherwise).
+
+        :param states: (..., nx).
+        :param delta: (..., ndx).
+        :returns: (..., nx).
+        """
+        if self.body.euclidean:
+            return states + delta
+        x = self.body.state_integrate(np.asarray(states.detach()), np.asarray(delta.detach()))
+        return torch.as_tensor(x, dtype=DTYPE)
 
     def cache_key(self):
         """:returns: the sensor's content, for :func:`ppl_ige.handlers.fingerprint`."""

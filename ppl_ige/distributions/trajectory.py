@@ -2,7 +2,9 @@
 
 The report (thrust 1, after Eq. 1) scores an observed reach against a planned one with an
 extended Kalman filter over the plan's closed-loop dynamics. With ``x_t = [qpos, qvel]``
-and the plan's nominal states ``x̄_t``, controls ``ū_t`` and feedback gains ``K_t``:
+and the plan's nominal states ``x̄_t``, controls ``ū_t`` and feedback gains ``K_t``
+(deviations ``x_t - x̄_t`` are tangent vectors ``x_t ⊖ x̄_t`` of ``ndx = 2 nv + na``
+coordinates where the body has ball or free joints, :mod:`ppl_ige.physics.tangent`):
 
     u_t     = ū_t + K_t (x_t - x̄_t) + ε_t,         ε_t ~ N(0, Σu)        (noisy controls)
     x_{t+1} = f(x_t, u_t) + n_t,                    n_t ~ N(0, Σx)
@@ -103,8 +105,8 @@ def _plan_arrays(plan):
     """The plan's ``states, A, B, gains`` as float64 tensors, checked against each other."""
     t = lambda a: torch.as_tensor(np.asarray(a) if not torch.is_tensor(a) else a, dtype=DTYPE)
     X, A, B, K = t(plan.states), t(plan.A), t(plan.B), t(plan.gains)
-    T, nx, nu = A.shape[-3], A.shape[-1], B.shape[-1]
-    if X.shape[-2] != T + 1 or X.shape[-1] != nx or K.shape[-2:] != (nu, nx):
+    T, ndx, nu = A.shape[-3], A.shape[-1], B.shape[-1]
+    if X.shape[-2] != T + 1 or X.shape[-1] < ndx or K.shape[-2:] != (nu, ndx):
         raise ValueError(
             f"TrajectoryLikelihood: inconsistent plan shapes states {tuple(X.shape)}, "
             f"A {tuple(A.shape)}, B {tuple(B.shape)}, gains {tuple(K.shape)}")
@@ -123,7 +125,7 @@ class TrajectoryLikelihood(TorchDistribution):
     run it under ``ppl_ige.threads.torch_threads(1)``.
 
     :param plan: an object with numpy/torch arrays ``states`` (*b, T+1, nx), ``controls``
-        (*b, T, nu), ``gains`` (*b, T, nu, nx), ``A`` (*b, T, nx, nx), ``B`` (*b, T, nx, nu)
+        (*b, T, nu), ``gains`` (*b, T, nu, ndx), ``A`` (*b, T, ndx, ndx), ``B`` (*b, T, ndx, nu)
         (e.g. ``ppl_ige.planning.Plan``).
     :param sensor: the observation model: ``observe(x)``, ``jacobian(x)`` (or both at once from
         ``observe_and_jacobian(x)`` where it has one), ``covariance``
@@ -163,7 +165,7 @@ class TrajectoryLikelihood(TorchDistribution):
             raise ValueError(f"TrajectoryLikelihood: frames must be in 1..{T + 1} (the plan's states), "
                              f"got {frames}")
         self.plan, self.sensor, self.noise, self.frames = plan, sensor, noise, frames
-        self.nx, self.m = A.shape[-1], sensor.dim
+        self.nx, self.m = A.shape[-1], sensor.dim  # the tangent dimension ndx (= nx for hinges and slides)
         self.relinearize = bool(relinearize)
         self.precomputation = precompute(X, A, B, K, sensor, noise, frames, store)
         super().__init__(batch_shape=X.shape[:-2], event_shape=torch.Size([frames, self.m]),
@@ -234,14 +236,15 @@ class TrajectoryLikelihood(TorchDistribution):
         of frame t+1.
 
         :param t: frame index.
-        :param delta: (*b, nx) predicted deviation ``δ̂_{t|t-1}``.
-        :param P: (*b, nx, nx) its covariance ``P_{t|t-1}``.
+        :param delta: (*b, ndx) predicted deviation ``δ̂_{t|t-1}`` (tangent space).
+        :param P: (*b, ndx, ndx) its covariance ``P_{t|t-1}``.
         :param y_t: (m,) the observation, or None for a lost frame.
         :returns: ``(h, L, δ̂_{t+1|t}, P_{t+1|t})``: the predictive mean (*b, m), its Cholesky
             factor (*b, m, m), the next deviation and covariance.
         """
         pre = self.precomputation
-        x = pre.Xbar[t] + delta
+        displaced = getattr(self.sensor, "displaced", None)
+        x = pre.Xbar[t] + delta if displaced is None else displaced(pre.Xbar[t], delta)
         h = torch.as_tensor(self.sensor.observe(x), dtype=DTYPE)
         H = torch.as_tensor(self.sensor.jacobian(x), dtype=DTYPE)
         HP = H @ P

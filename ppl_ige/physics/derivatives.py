@@ -1,4 +1,13 @@
-"""A body's linearized dynamics ``x_{t+1} ≈ A_t x_t + B_t u_t`` by MuJoCo's finite differences.
+"""A body's linearized dynamics ``δx_{t+1} ≈ A_t δx_t + B_t δu_t`` by MuJoCo's finite differences.
+
+``A`` and ``B`` act on tangent-space deviations (``ndx = 2 nv + na`` coordinates,
+:mod:`.tangent`), as ``mujoco.mjd_transitionFD`` computes them.
+
+``mjd_transitionFD`` does not support the RK4 integrator. For a model that uses it the
+derivatives come from a twin of the model that differs only in its integrator (Euler,
+same timestep; :func:`derivative_model`): rollouts still step the model as written, and
+the derivatives are those of the first-order method, which differ from RK4's by
+``O(dt²)`` per step (tested against finite differences of RK4 steps).
 
 ``mujoco.mjd_transitionFD`` gives one substep's ``A, B``; a control step of ``frame_skip``
 substeps chains them (``A = Π A_s``, ``B = Σ (Π_{later} A) B_s``). Along a trajectory the
@@ -8,12 +17,24 @@ between, as MuJoCo MPC does (:func:`interpolation_grid`).
 
 from __future__ import annotations
 
+import copy
+
 import mujoco
 import numpy as np
 
 from .workspace import finite_difference_pool
 
-__all__ = ["Derivatives", "interpolation_grid"]
+__all__ = ["Derivatives", "interpolation_grid", "derivative_model"]
+
+
+def derivative_model(model: mujoco.MjModel) -> mujoco.MjModel:
+    """The model ``mjd_transitionFD`` differentiates: ``model`` itself, or for an RK4 model a
+    copy with the Euler integrator (the same timestep and everything else)."""
+    if model.opt.integrator != mujoco.mjtIntegrator.mjINT_RK4:
+        return model
+    twin = copy.copy(model)
+    twin.opt.integrator = mujoco.mjtIntegrator.mjINT_EULER
+    return twin
 
 
 def interpolation_grid(T: int, skip: int):
@@ -42,24 +63,32 @@ def interpolation_grid(T: int, skip: int):
 class Derivatives:
     """Linearization of a :class:`~ppl_ige.physics.world.Body`'s dynamics (a mixin).
 
-    Uses the body's ``model``, ``nx, nu``, ``frame_skip``, ``threads``, its workspace ``_ws``
+    Uses the body's ``_fd_model`` (:func:`derivative_model`) and its workspace ``_fd_ws``, ``nx, ndx, nu``,
+    ``frame_skip``, ``threads``
     and ``_set``, ``_check_x``, ``_check_u`` (:class:`~ppl_ige.physics.simulation.Simulation`).
     """
 
     def _transition_fd(self, d, x, u, A, B, eps, centered):
-        """Write ``A, B`` of one control step at ``(x, u)`` (chained over ``frame_skip`` substeps)."""
+        """Write ``A, B`` of one control step at ``(x, u)`` (chained over ``frame_skip`` substeps).
+
+        The constraint solver is warm-started from its own solution at ``(x, u)`` (two forward
+        passes from a cold start), so the differences do not depend on what this thread's
+        ``MjData`` computed before, and an iterative solver (PGS) starts near convergence.
+        """
         self._set(d, x, u)
+        for _ in range(2):
+            mujoco.mj_forward(self._fd_model, d)
         if self.frame_skip == 1:
-            mujoco.mjd_transitionFD(self.model, d, eps, centered, A, B, None, None)
+            mujoco.mjd_transitionFD(self._fd_model, d, eps, centered, A, B, None, None)
             return
         As, Bs = np.empty_like(A), np.empty_like(B)
-        A[:] = np.eye(self.nx)
+        A[:] = np.eye(self.ndx)
         B[:] = 0.0
         for _ in range(self.frame_skip):
-            mujoco.mjd_transitionFD(self.model, d, eps, centered, As, Bs, None, None)
+            mujoco.mjd_transitionFD(self._fd_model, d, eps, centered, As, Bs, None, None)
             A[:] = As @ A
             B[:] = As @ B + Bs
-            mujoco.mj_step(self.model, d)
+            mujoco.mj_step(self._fd_model, d)
 
     def linearize(
         self,
@@ -70,7 +99,7 @@ class Derivatives:
         eps: float = 1e-6,
         centered: bool = False,
     ):
-        """Linearized dynamics ``x_{t+1} ≈ A_t x_t + B_t u_t`` along a trajectory.
+        """Linearized dynamics ``δx_{t+1} ≈ A_t δx_t + B_t δu_t`` along a trajectory (tangent space).
 
         By ``mujoco.mjd_transitionFD`` on a thread pool (the call releases the GIL).
         Identical ``(x, u)`` points (a start held still, goals sharing a first guess) are
@@ -83,7 +112,7 @@ class Derivatives:
         :param threads: finite-difference threads (default: the body's).
         :param eps: finite-difference step.
         :param centered: centred differences (default forward).
-        :returns: ``A`` (..., T, nx, nx), ``B`` (..., T, nx, nu).
+        :returns: ``A`` (..., T, ndx, ndx), ``B`` (..., T, ndx, nu).
         """
         X, U = self._check_x(X, "X"), self._check_u(U, "U")
         T = U.shape[-2]
@@ -95,12 +124,13 @@ class Derivatives:
         points = np.concatenate([Xf[:, grid], Uf[:, grid]], axis=-1).reshape(N * G, -1)
         points, inverse = np.unique(points, axis=0, return_inverse=True)  # identical (x, u) once
         P = points.shape[0]
-        Ap = np.empty((P, self.nx, self.nx))
-        Bp = np.empty((P, self.nx, self.nu))
+        nd = self.ndx
+        Ap = np.empty((P, nd, nd))
+        Bp = np.empty((P, nd, self.nu))
         nthread = max(1, min(threads or self.threads, P // 8 + 1))
 
         def run(chunk):
-            d = self._ws.data()
+            d = self._fd_ws.data()
             for p in chunk:
                 self._transition_fd(
                     d, points[p, : self.nx], points[p, self.nx :], Ap[p], Bp[p], eps, centered
@@ -110,14 +140,14 @@ class Derivatives:
             run(range(P))
         else:
             list(finite_difference_pool(nthread).map(run, [range(k, P, nthread) for k in range(nthread)]))
-        Ag = Ap[inverse.reshape(-1)].reshape(N, G, self.nx, self.nx)
-        Bg = Bp[inverse.reshape(-1)].reshape(N, G, self.nx, self.nu)
+        Ag = Ap[inverse.reshape(-1)].reshape(N, G, nd, nd)
+        Bg = Bp[inverse.reshape(-1)].reshape(N, G, nd, self.nu)
         if G == T:
             A, B = Ag, Bg
         else:
             W = np.zeros((T, G))  # row t: the interpolation weights of step t on the grid
             np.add.at(W, (np.arange(T), left), 1.0 - w)
             np.add.at(W, (np.arange(T), right), w)
-            A = (W @ Ag.reshape(N, G, -1)).reshape(N, T, self.nx, self.nx)
-            B = (W @ Bg.reshape(N, G, -1)).reshape(N, T, self.nx, self.nu)
-        return A.reshape(*batch, T, self.nx, self.nx), B.reshape(*batch, T, self.nx, self.nu)
+            A = (W @ Ag.reshape(N, G, -1)).reshape(N, T, nd, nd)
+            B = (W @ Bg.reshape(N, G, -1)).reshape(N, T, nd, self.nu)
+        return A.reshape(*batch, T, nd, nd), B.reshape(*batch, T, nd, self.nu)

@@ -1,10 +1,11 @@
 """A body's motion: one step, open-loop rollouts and closed-loop simulation of a plan.
 
-State convention (docs/architecture.md, Frames and horizons): bodies use hinge and slide
-joints only, so ``nq == nv`` and the state is ``x = [qpos, qvel, act]`` with
-``nx = 2 nv + na``. One control step lasts ``dt = frame_skip * model.opt.timestep``
-seconds: the control is held for ``frame_skip`` calls to ``mj_step``. A plan of horizon T
-has controls ``u_0 .. u_{T-1}`` and states ``x_0 .. x_T``.
+State convention (docs/architecture.md, Frames and horizons): the state is
+``x = [qpos, qvel, act]`` with ``nx = nq + nv + na``; feedback acts on the tangent-space
+deviation ``x ⊖ x̄`` (``ndx = 2 nv + na`` coordinates, :mod:`.tangent`). One control step
+lasts ``dt = frame_skip * model.opt.timestep`` seconds: the control is held for
+``frame_skip`` calls to ``mj_step``. A plan of horizon T has controls ``u_0 .. u_{T-1}`` and
+states ``x_0 .. x_T``.
 """
 
 from __future__ import annotations
@@ -42,6 +43,7 @@ class Simulation:
         nq, nv = self.nq, self.nv
         d.qpos[:] = x[:nq]
         d.qvel[:] = x[nq : nq + nv]
+        d.qacc_warmstart[:] = 0.0  # the constraint solver starts cold, as a rollout does
         if self.na:
             d.act[:] = x[nq + nv :]
         if u is not None:
@@ -111,11 +113,11 @@ class Simulation:
 
     def closed_loop(self, x0, U, K=None, X_ref=None, noise=None, nthread: int = 1):
         """Closed-loop rollouts stepped with ``mujoco.batch`` (all simulations of a step in one call):
-        ``u_t = clip(U_t + K_t (x_t - X_ref_t) + noise_t)``, ``x_{t+1} = f(x_t, u_t)``.
+        ``u_t = clip(U_t + K_t (x_t ⊖ X_ref_t) + noise_t)``, ``x_{t+1} = f(x_t, u_t)``.
 
         :param x0: (N, nx) start states (a flat batch of N).
         :param U: (N, T, nu) feed-forward controls.
-        :param K: (N, T, nu, nx) feedback gains, or None (open loop).
+        :param K: (N, T, nu, ndx) feedback gains on the tangent-space deviation, or None (open loop).
         :param X_ref: (N, T+1, nx) the states the gains track (with ``K``).
         :param noise: (N, T, nu) added to every control, or None.
         :param nthread: ``mujoco.batch`` threads.
@@ -134,12 +136,16 @@ class Simulation:
             act = b.bind("act") if na else None
             qpos[:] = x0[:, :nq]
             qvel[:] = x0[:, nq : nq + nv]
+            b.bind("qacc_warmstart")[:] = 0.0  # the constraint solver starts cold: results repeat
             if na:
                 act[:] = x0[:, nq + nv :]
             for t in range(T):
                 u = U[:, t]
                 if K is not None:
-                    u = u + np.matmul(K[:, t], (X[:, t] - X_ref[:, t])[..., None])[..., 0]
+                    dx = X[:, t] - X_ref[:, t]
+                    if not self.euclidean:
+                        dx = self.state_difference(X[:, t], X_ref[:, t])
+                    u = u + np.matmul(K[:, t], dx[..., None])[..., 0]
                 if noise is not None:
                     u = u + noise[:, t]
                 np.minimum(np.maximum(u, self._ctrl_lo, out=Ua[:, t]), self._ctrl_hi, out=Ua[:, t])
@@ -154,10 +160,10 @@ class Simulation:
     def simulate(
         self, plan, start=None, control_noise=0.0, n: int | None = None, seed=None, return_controls=False
     ):
-        """Closed-loop rollouts of a plan, ``u_t = controls_t + K_t (x_t - states_t) + N(0, s²)``,
+        """Closed-loop rollouts of a plan, ``u_t = controls_t + K_t (x_t ⊖ states_t) + N(0, s²)``,
         stepped with ``mujoco.batch`` (:meth:`closed_loop`).
 
-        :param plan: has ``states`` (*b, T+1, nx), ``controls`` (*b, T, nu), ``gains`` (*b, T, nu, nx).
+        :param plan: has ``states`` (*b, T+1, nx), ``controls`` (*b, T, nu), ``gains`` (*b, T, nu, ndx).
         :param start: start state, broadcast against (*b, nx) (default the plan's first state).
         :param control_noise: the standard deviation ``s`` (scalar or (nu,)).
         :param n: number of noisy rollouts per goal (None: one, without the leading dim).

@@ -5,10 +5,16 @@ computation scribbles on lives in its :class:`~ppl_ige.physics.workspace.Workspa
 one body can be shared across threads and plans (docs/architecture.md, State). Its
 methods come from one module per concept: :mod:`.simulation` (``step``, ``rollout``,
 ``closed_loop``, ``simulate``), :mod:`.derivatives` (``linearize``), :mod:`.pose`
-(``site_positions``, ``site_jacobians``, ``gravity_compensation``).
+(``site_positions``, ``site_jacobians``, ``gravity_compensation``), :mod:`.tangent`
+(``state_difference``, ``state_integrate``).
 
-State convention: bodies use hinge and slide joints only, so ``nq == nv`` and the state
-is ``x = [qpos, qvel, act]`` with ``nx = 2 nv + na``. One control step lasts
+State convention: the state is ``x = [qpos, qvel, act]`` with ``nx = nq + nv + na``
+coordinates. Where the model has ball or free joints, positions hold quaternions and
+``nq > nv``: deviations, linearizations, gains and filter covariances then live in
+MuJoCo's tangent space of ``ndx = 2 nv + na`` coordinates, ``dx = x ⊖ x̄`` by
+``mj_differentiatePos`` and ``x = x̄ ⊕ dx`` by ``mj_integratePos`` (the space
+``mjd_transitionFD`` differentiates in); for hinges and slides only, ``ndx = nx`` and the
+two operations are subtraction and addition. One control step lasts
 ``dt = frame_skip * model.opt.timestep`` seconds: the control is held for ``frame_skip``
 calls to ``mj_step``. The horizon T counts control steps; a plan's states x_0 .. x_T are
 its T + 1 frames (docs/architecture.md, Frames and horizons).
@@ -22,21 +28,24 @@ import os
 import mujoco
 import numpy as np
 
-from .derivatives import Derivatives, interpolation_grid
+from .derivatives import Derivatives, derivative_model, interpolation_grid
 from .pose import Pose
 from .simulation import Simulation
+from .tangent import TangentSpace
 from .workspace import Workspace
 
 __all__ = ["Body", "interpolation_grid"]
 
 
-class Body(Simulation, Derivatives, Pose):
+class Body(Simulation, Derivatives, Pose, TangentSpace):
     """A MuJoCo body: its model, start state, tracked sites and default planner.
 
-    :param model: compiled model (built with ``mujoco.MjSpec``); hinge and slide joints only.
+    :param model: compiled model (built with ``mujoco.MjSpec`` or loaded from an MJCF file);
+        any joints (hinge, slide, ball, free).
     :param tracked_sites: sites an observer tracks (e.g. ``("hand", "wrist", "elbow")``), the
         order of :attr:`kinematics` outputs.
-    :param start: (nx,) start state ``[qpos, qvel, act]``; default ``[qpos0, 0, 0]``.
+    :param start: (nx,) start state ``[qpos, qvel, act]``; default ``[qpos0, 0, 0]``
+        (quaternions are normalized).
     :param frame_skip: ``mj_step`` calls per control step.
     :param horizon: default planning horizon T, in control steps (a plan then has T + 1
         states x_0 .. x_T, its frames).
@@ -59,15 +68,13 @@ class Body(Simulation, Derivatives, Pose):
         planner=None,
         threads: int | None = None,
     ):
-        if model.nq != model.nv:
-            raise ValueError(
-                f"Body needs hinge/slide joints only (nq == nv); got nq={model.nq}, nv={model.nv}"
-            )
         if frame_skip < 1:
             raise ValueError(f"frame_skip must be >= 1, got {frame_skip}")
         self.model = model
         self.nq, self.nv, self.na, self.nu = model.nq, model.nv, model.na, model.nu
-        self.nx = 2 * model.nv + model.na
+        self.nx = model.nq + model.nv + model.na
+        self.ndx = 2 * model.nv + model.na
+        self.euclidean = model.nq == model.nv
         self.frame_skip = int(frame_skip)
         self.dt = float(model.opt.timestep) * self.frame_skip
         if int(horizon) != horizon or horizon < 1:
@@ -84,11 +91,15 @@ class Body(Simulation, Derivatives, Pose):
             start = np.concatenate([model.qpos0, np.zeros(self.nv + self.na)])
         start = np.asarray(start, dtype=float)
         if start.shape != (self.nx,):
-            raise ValueError(f"start must have shape ({self.nx},), got {start.shape}")
-        self.start = start
+            raise ValueError(f"start must have shape ({self.nx},) = nq + nv + na, got {start.shape}")
+        if not np.all(np.isfinite(start)):
+            raise ValueError("start must be finite")
+        self.start = self.normalized(start)
         self._planner = planner
         self._kinematics = None
         self._ws = Workspace(model)
+        self._fd_model = derivative_model(model)
+        self._fd_ws = self._ws if self._fd_model is model else Workspace(self._fd_model)
         self._nstate = mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_FULLPHYSICS)
         buf = np.zeros(mujoco.mj_sizeModel(model), np.uint8)
         mujoco.mj_saveModel(model, None, buf)

@@ -21,6 +21,16 @@ Each iteration, for every goal still improving:
    ``lambda_max``. Stop when an accepted reduction is below ``tol_fun`` or when
    ``mean_t max_i |k_ti| / (|u_ti| + 1) < tol_grad`` with ``lambda < 1e-5``.
 
+5. reaching means reaching: a task with a ``tolerance`` (``ReachTask``: 1 cm) has its
+   goals checked after convergence; a goal whose final error exceeds it has its final-state
+   weights multiplied by ``reinforcement_factor`` (``task.reinforced``) and is planned again
+   from its own controls, up to ``max_reinforcements`` times (a penalty method on the
+   terminal constraint ``|p(x_T) - g| <= tol``). Goals the task reports out of reach
+   (``task.out_of_reach``, bounded inverse kinematics) are not pushed: they are flagged
+   ``out_of_reach`` with the distance, and ``reached`` is False. The plan's ``converged`` is
+   True only for goals that converged *and* were reached, and a RuntimeWarning names every
+   goal that was not, with its error.
+
 After convergence the dynamics are linearized once more around the final nominal and a
 last backward pass (``lambda = 0``) gives the feedback gains, so ``A``, ``B`` and ``K`` in
 the :class:`~ppl_ige.planning.plan.Plan` describe the same trajectory (what an EKF over the
@@ -74,7 +84,11 @@ class ILQG:
     :param regularization: ``"control"`` (``Q_uu + lambda I``, default) or ``"state"``
         (``V_xx + lambda I``).
     :param fd_eps: finite-difference step.
-    :param warn: warn about goals that did not converge.
+    :param reinforcement_factor: how much a goal's final-state weight grows each time it ends
+        outside the task's tolerance.
+    :param max_reinforcements: at most this many re-plans per goal (factor 10 and 4 rounds:
+        up to 10^4 times the task's weight).
+    :param warn: warn about goals that were not reached or did not converge.
     """
 
     max_iterations: int = 100
@@ -92,6 +106,8 @@ class ILQG:
     warm_start: str = "neighbour"
     regularization: str = "control"
     fd_eps: float = 1e-6
+    reinforcement_factor: float = 10.0
+    max_reinforcements: int = 4
     warn: bool = True
 
     def __post_init__(self):
@@ -106,6 +122,11 @@ class ILQG:
             )
         if self.max_iterations < 1:
             raise ValueError(f"max_iterations must be >= 1, got {self.max_iterations}")
+        if not self.reinforcement_factor > 1 or self.max_reinforcements < 0:
+            raise ValueError(
+                f"reinforcement_factor must be > 1 and max_reinforcements >= 0, got "
+                f"{self.reinforcement_factor}, {self.max_reinforcements}"
+            )
 
     def cache_key(self):
         """:returns: the planner's settings, for :func:`ppl_ige.handlers.fingerprint`."""
@@ -150,6 +171,16 @@ class ILQG:
         else:
             out = self._solve(body, task, x0, self._hold_controls(body, x0, T), idx, timing)
         X, U, J, iters, conv, lam = out
+        tolerance = getattr(task, "tolerance", None)
+        err = task.error(body, X[:, -1], idx)
+        far = np.zeros(N)
+        if tolerance is not None:
+            short = np.flatnonzero(err > tolerance)
+            if len(short) and hasattr(task, "out_of_reach"):
+                far[short] = task.out_of_reach(body, x0[short], idx[short])
+            task, err = self._reinforce(body, task, x0, (X, U, J, iters, conv, lam), idx, err, far, timing)
+        reached = np.ones(N, bool) if tolerance is None else err <= tolerance
+        conv = conv & reached
         t1 = time.perf_counter()
         A, B = body.linearize(X, U, self.final_derivative_skip, self.threads, self.fd_eps)
         lx, lu, lxx, luu, lux = task.derivatives(body, X, U, idx)
@@ -160,17 +191,10 @@ class ILQG:
                 A, B, lx, lu, lxx, luu, lux, np.maximum(lam, self.lambda_min), self.regularization
             )
             K = np.where(ok[:, None, None, None], K, K2)
-        err = task.error(body, X[:, -1], idx)
         timing["final"] = time.perf_counter() - t1
         timing["total"] = time.perf_counter() - t0
-        if self.warn and not conv.all():
-            bad = np.flatnonzero(~conv)
-            warnings.warn(
-                f"iLQG did not converge for {len(bad)} of {N} goals (flat indices {bad.tolist()[:8]}); "
-                f"final errors {np.round(err[bad], 4).tolist()[:8]} m",
-                RuntimeWarning,
-                stacklevel=2,
-            )
+        if self.warn:
+            self._warn(N, conv, reached, far, err, tolerance)
         r = lambda a: a.reshape(batch + a.shape[1:])
         return Plan(
             states=r(X),
@@ -183,8 +207,61 @@ class ILQG:
             converged=r(conv),
             final_error=r(err),
             dt=body.dt,
+            reached=r(reached),
+            out_of_reach=r(far),
             timing=timing,
         )
+
+    def _reinforce(self, body, task, x0, out, idx, err, far, timing):
+        """Re-plan the goals that stop outside ``task.tolerance`` (but within reach) with their
+        final-state weights raised, each from its own controls; updates ``out``'s arrays in place.
+
+        :returns: the task with the final weights every goal ended with, and the final errors (N,).
+        """
+        X, U, J, iters, conv, lam = out
+        factors = np.ones(len(idx))
+        for _ in range(self.max_reinforcements):
+            need = np.flatnonzero((err > task.tolerance) & (far == 0))
+            if len(need) == 0:
+                break
+            factors[need] *= self.reinforcement_factor
+            harder = task.reinforced(factors)
+            Xs, Us, Js, its, cv, lm = self._solve(body, harder, x0[need], U[need], idx[need], timing)
+            X[need], U[need], J[need], conv[need], lam[need] = Xs, Us, Js, cv, lm
+            iters[need] += its
+            err[need] = task.error(body, Xs[:, -1], idx[need])
+        if np.any(factors != 1):
+            task = task.reinforced(factors)
+        return task, err
+
+    def _warn(self, N, conv, reached, far, err, tolerance):
+        """RuntimeWarnings naming the goals out of reach, not reached, or not converged."""
+        cm = lambda a: [round(float(v) * 100, 2) for v in a[:8]]
+        gone = np.flatnonzero(far > 0)
+        if len(gone):
+            warnings.warn(
+                f"{len(gone)} of {N} goals are out of reach (flat indices {gone.tolist()[:8]}): "
+                f"{cm(far[gone])} cm beyond anything the site reaches within the joints' limits; "
+                f"their plans stop {cm(err[gone])} cm short",
+                RuntimeWarning,
+                stacklevel=3,
+            )
+        short = np.flatnonzero(~reached & (far == 0))
+        if len(short):
+            warnings.warn(
+                f"iLQG did not reach {len(short)} of {N} goals within {tolerance * 100:g} cm "
+                f"(flat indices {short.tolist()[:8]}): final errors {cm(err[short])} cm",
+                RuntimeWarning,
+                stacklevel=3,
+            )
+        slow = np.flatnonzero(~conv & reached)
+        if len(slow):
+            warnings.warn(
+                f"iLQG did not converge for {len(slow)} of {N} goals (flat indices {slow.tolist()[:8]}); "
+                f"final errors {cm(err[slow])} cm",
+                RuntimeWarning,
+                stacklevel=3,
+            )
 
     @staticmethod
     def _hold_controls(body, x0, T):
@@ -249,7 +326,7 @@ class ILQG:
             timing["cost_derivatives"] += t2 - t1
             # backward pass; goals whose Q_uu is not positive definite raise lambda and retry
             k = np.zeros((len(a),) + U.shape[1:])
-            K = np.zeros((len(a),) + U.shape[1:] + (body.nx,))
+            K = np.zeros((len(a),) + U.shape[1:] + (body.ndx,))
             dV = np.zeros((len(a), 2))
             todo = np.arange(len(a))
             while len(todo):

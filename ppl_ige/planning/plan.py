@@ -19,14 +19,19 @@ class Plan:
 
     :param states: (*b, T+1, nx) nominal states x_0 .. x_T.
     :param controls: (*b, T, nu) nominal controls.
-    :param gains: (*b, T, nu, nx) feedback gains ``K_t``.
-    :param A: (*b, T, nx, nx) ``∂f/∂x`` around the nominal.
-    :param B: (*b, T, nx, nu) ``∂f/∂u`` around the nominal.
+    :param gains: (*b, T, nu, ndx) feedback gains ``K_t`` on the tangent-space deviation
+        ``x_t ⊖ states_t`` (``ndx = 2 nv + na``; ``= nx`` for hinges and slides).
+    :param A: (*b, T, ndx, ndx) ``∂f/∂x`` around the nominal (tangent space).
+    :param B: (*b, T, ndx, nu) ``∂f/∂u`` around the nominal.
     :param cost: (*b,) the task's cost of the nominal.
     :param iterations: (*b,) int, iLQG iterations.
-    :param converged: (*b,) bool.
+    :param converged: (*b,) bool: the iterations converged and the goal was reached.
     :param final_error: (*b,) the task's error at x_T (metres).
     :param dt: seconds per control step.
+    :param reached: (*b,) bool: ``final_error`` within the task's tolerance (all True for a
+        task without one); None where the planner does not say.
+    :param out_of_reach: (*b,) metres by which the goal lies beyond anything the body can
+        reach (0 within reach); None where the planner does not say.
     :param timing: seconds spent per phase (not part of the cache key or equality).
     """
 
@@ -40,9 +45,12 @@ class Plan:
     converged: np.ndarray
     final_error: np.ndarray
     dt: float
+    reached: np.ndarray | None = None
+    out_of_reach: np.ndarray | None = None
     timing: dict = field(default_factory=dict, compare=False, repr=False)
 
     _ARRAYS = ("states", "controls", "gains", "A", "B", "cost", "iterations", "converged", "final_error")
+    _OPTIONAL = ("reached", "out_of_reach")
 
     @property
     def batch_shape(self) -> tuple:
@@ -61,8 +69,12 @@ class Plan:
         index = index if isinstance(index, tuple) else (index,)
         if len(index) > len(self.batch_shape):
             raise IndexError(f"too many indices for a plan with batch shape {self.batch_shape}")
-        return dataclasses.replace(self, **{k: getattr(self, k)[index] for k in self._ARRAYS})
+        parts = {k: getattr(self, k)[index] for k in self._ARRAYS}
+        parts.update({k: getattr(self, k)[index] for k in self._OPTIONAL if getattr(self, k) is not None})
+        return dataclasses.replace(self, **parts)
 
     def cache_key(self):
         """:returns: the plan's content (every array and ``dt``), for :func:`ppl_ige.handlers.fingerprint`."""
-        return ("Plan", self.dt) + tuple(np.ascontiguousarray(getattr(self, k)) for k in self._ARRAYS)
+        key = ("Plan", self.dt) + tuple(np.ascontiguousarray(getattr(self, k)) for k in self._ARRAYS)
+        optional = (getattr(self, k) for k in self._OPTIONAL)
+        return key + tuple(np.ascontiguousarray(a) for a in optional if a is not None)

@@ -27,7 +27,7 @@ class PlanBank:
         self.body = body
         self.planner = planner if planner is not None else body.default_planner
         self.points = np.zeros((0, 3))
-        self.arrays: dict = {k: [] for k in Plan._ARRAYS}
+        self.arrays: dict = {k: [] for k in Plan._ARRAYS + Plan._OPTIONAL}
         self.index: dict = {}
         self.dt = body.dt
         self.planned = 0
@@ -44,7 +44,9 @@ class PlanBank:
 
     def _add(self, plan: Plan, targets: np.ndarray) -> None:
         n, nb = len(targets), len(plan.batch_shape)
-        for k in Plan._ARRAYS:
+        if plan.reached is None or plan.out_of_reach is None:
+            raise ValueError("PlanBank: seed plans must say which goals were reached (plan them with ILQG)")
+        for k in Plan._ARRAYS + Plan._OPTIONAL:
             a = np.asarray(getattr(plan, k))
             self.arrays[k].extend(a.reshape(n, *a.shape[nb:]))
         for i, p in enumerate(targets):
@@ -59,8 +61,7 @@ class PlanBank:
         new = {p.tobytes(): p for p in flat if p.tobytes() not in self.index}
         if new:
             pts = np.stack(list(new.values()))
-            sub = ReachTask(task.site, pts, task.control_weight, task.position_weight, task.velocity_weight,
-                            task.running_position_weight)
+            sub = task.with_targets(pts)
             warm = None
             if len(self.points):
                 nearest = np.linalg.norm(pts[:, None] - self.points[None], axis=-1).argmin(1)
@@ -71,5 +72,5 @@ class PlanBank:
         rows = [self.index[p.tobytes()] for p in flat]
         batch = targets.shape[:-1]
         arrays = {k: np.stack([self.arrays[k][j] for j in rows]).reshape(*batch, *self.arrays[k][0].shape)
-                  for k in Plan._ARRAYS}
+                  for k in Plan._ARRAYS + Plan._OPTIONAL}
         return Plan(dt=self.dt, **arrays)

@@ -31,9 +31,9 @@ class StackedPlan:
 
     :param states: (*b, T+1, nx) the nominal states.
     :param controls: (*b, T, nu) the nominal controls.
-    :param gains: (*b, T, nu, nx) the feedback gains.
-    :param A: (*b, T, nx, nx) the dynamics' state Jacobians along the nominal.
-    :param B: (*b, T, nx, nu) the dynamics' control Jacobians.
+    :param gains: (*b, T, nu, ndx) the feedback gains (tangent space).
+    :param A: (*b, T, ndx, ndx) the dynamics' state Jacobians along the nominal.
+    :param B: (*b, T, ndx, nu) the dynamics' control Jacobians.
     """
 
     states: np.ndarray
@@ -43,6 +43,7 @@ class StackedPlan:
     B: np.ndarray
 
     _ARRAYS = ("states", "controls", "gains", "A", "B")
+    _OPTIONAL = ()
 
     batch_shape = Plan.batch_shape
     horizon = Plan.horizon

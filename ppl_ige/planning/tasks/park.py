@@ -82,6 +82,11 @@ class ParkTask:
     ``g(p_x) = 1 - sigmoid((p_x - s_x + d) / σ)`` (1 in the aisle before the spot's turning
     point, 0 after it):
 
+    The weights are explicit, in the car's units (metres, radians, m/s), set by the scene's
+    ``ParkingCosts`` and tuned with the car's geometry (the aisle gate, the turning point);
+    unlike ``ReachTask`` they are not scaled from the body, which for one built car would only
+    rename them.
+
     .. math::
 
         J = \\sum_{t<T} \\big[w_s ((u_{s,t} - v_a) g_t)^2 + w_u (u_{s,t}^2 + \\lVert u_{tyres,t}\\rVert^2)

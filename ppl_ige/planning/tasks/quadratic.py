@@ -20,6 +20,10 @@ class QuadraticTask:
     :class:`ppl_ige.planning.local_models.LearnedLocalModels` uses as is: being exactly
     quadratic, its expansion about any point is the cost itself (no approximation in LQG).
 
+    Its weights are explicit, in the state's and controls' own units (not scaled from the
+    body, as :class:`~ppl_ige.planning.tasks.reach.ReachTask`'s are): a quadratic cost is
+    written for one system, and the manipulation skills set theirs per skill.
+
     :param name: a label, part of the cache key.
     :param nx: and ``nu``: the body's state and control dimensions.
     :param horizon: T, in control steps.
@@ -58,6 +62,9 @@ class QuadraticTask:
             raise ValueError(
                 f"{self.name}: task is for nx={self.nx}, nu={self.nu}; body has nx={body.nx}, nu={body.nu}"
             )
+        if getattr(body, "ndx", body.nx) != body.nx:
+            raise ValueError(f"{self.name}: a quadratic cost in x needs a body of hinges and slides "
+                             f"(nq == nv); {body!r} has quaternion joints")
 
     def costs(self, states, controls) -> np.ndarray:
         """Per-step costs ``l_0 .. l_T``.

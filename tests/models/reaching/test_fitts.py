@@ -108,8 +108,10 @@ def test_reach_task_arrival_frames_cost_indexing_and_errors():
     seven = ReachTask("hand", targets, arrival_frames=7)
     np.testing.assert_array_equal(seven.arrival_frames, np.full((2, 2), 7))
     plain = ReachTask("hand", targets)
-    assert plain.cache_key() == ("ReachTask", "hand", plain.targets, 1.0, 1e3, 1.0, 0.0)
-    assert len(task.cache_key()) == 9
+    from ppl_ige.handlers.fingerprint import fingerprint
+
+    assert fingerprint(plain) == fingerprint(ReachTask("hand", targets.copy()))
+    assert len({fingerprint(plain), fingerprint(seven), fingerprint(task)}) == 3
     # the cost against a plain loop over frames; arrival at the final frame T adds nothing
     T, rng = 12, np.random.default_rng(0)
     X = np.concatenate([body.start[:6] + 0.3 * rng.standard_normal((4, T + 1, 6)),
@@ -120,8 +122,9 @@ def test_reach_task_arrival_frames_cost_indexing_and_errors():
     g = targets.reshape(4, 3)
     a = np.array([5, 8, 10, 10])
     want = plain.cost(body, X, U, idx)
-    for n in range(4):
-        want[n] += sum(50.0 * np.sum((P[n, t] - g[n]) ** 2) for t in range(a[n], T))
+    for n in range(4):  # the hold's weight is scaled by 1/d^2, d the distance from the start (ReachTask)
+        d = max(np.linalg.norm(P[n, 0] - g[n]), 0.01)
+        want[n] += sum(50.0 / d**2 * np.sum((P[n, t] - g[n]) ** 2) for t in range(a[n], T))
     np.testing.assert_allclose(task.cost(body, X, U, idx), want, rtol=1e-12)
     at_end = ReachTask("hand", targets, arrival_frames=T)
     np.testing.assert_allclose(at_end.cost(body, X, U, idx), plain.cost(body, X, U, idx), rtol=1e-12)

@@ -274,7 +274,7 @@ def test_relinearized_equals_nominal_for_a_linear_sensor():
 
 
 def test_sensor_matches_mujoco_sites_and_jacobians():
-    """The kinematic sensor (pytorch-kinematics) against mj_kinematics and mj_jacSite at random states."""
+    """The kinematic sensor (torch kinematics) against mj_kinematics and mj_jacSite at random states."""
     from ppl_ige.distributions import Sensor
     from ppl_ige.physics.arm import build_arm
 

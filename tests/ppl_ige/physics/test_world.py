@@ -197,5 +197,9 @@ def test_bad_inputs_raise_clear_errors(arm):
     b = s.worldbody.add_body(name="ball")
     b.add_freejoint()
     b.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.1, 0, 0], mass=1.0)
-    with pytest.raises(ValueError, match="nq == nv"):
-        Body(s.compile())
+    free = Body(s.compile())
+    assert (free.nx, free.ndx, free.euclidean) == (13, 12, False)
+    with pytest.raises(ValueError, match="quaternion of the state is zero"):
+        Body(s.compile(), start=np.zeros(13))
+    with pytest.raises(ValueError, match=r"start must have shape \(13,\)"):
+        Body(s.compile(), start=np.zeros(12))

@@ -64,7 +64,8 @@ def test_ilqg_equals_lqr_on_a_linear_system(regularization):
     body = point_mass()
     goal = np.array([0.6, 0.4, HEIGHT])
     wu, wp, wv = 0.01, 100.0, 1.0
-    task = ReachTask("p", goal, control_weight=wu, position_weight=wp, velocity_weight=wv)
+    task = ReachTask("p", goal, control_weight=wu, position_weight=wp, velocity_weight=wv, scaling="none",
+                     tolerance=None)
     plan = ILQG(tol_fun=1e-12, tol_grad=1e-9, derivative_skip=3, regularization=regularization)(body, task)
     assert plan.converged and plan.batch_shape == ()
     np.testing.assert_allclose(
@@ -208,7 +209,8 @@ def test_reach_task_with_arrival_frames_derivatives_match_finite_differences(arm
     2 sum_t w_t J_t^T J_t with J_t the finite-difference Jacobian of the hand position, over the hold."""
     T, rng = 8, np.random.default_rng(1)
     targets = default_targets()[[0, 9]]
-    task = ReachTask("hand", targets, arrival_frames=[3, 6], hold_weight=40.0, running_position_weight=2.0)
+    task = ReachTask("hand", targets, arrival_frames=[3, 6], hold_weight=40.0, running_position_weight=2.0,
+                     position_weight=1e3, scaling="none")
     X = np.concatenate([arm.start[:6] + 0.3 * rng.standard_normal((2, T + 1, 6)),
                         rng.standard_normal((2, T + 1, 6))], -1)
     U = 0.2 * rng.standard_normal((2, T, 6))
@@ -229,7 +231,7 @@ def test_reach_task_with_arrival_frames_derivatives_match_finite_differences(arm
             fd_u[:, t, i] = (task.cost(arm, X, U + d, idx) - task.cost(arm, X, U - d, idx)) / (2 * eps)
     np.testing.assert_allclose(lx, fd_x, rtol=1e-5, atol=1e-5 * np.abs(fd_x).max())
     np.testing.assert_allclose(lu, fd_u, rtol=1e-5, atol=1e-7)
-    W = task.position_weights(T, idx)
+    W = task.position_weights(arm, X[:, 0], T, idx)
     assert W[0].tolist() == [2.0] * 3 + [42.0] * 5 + [1e3] and W[1].tolist() == [2.0] * 6 + [42.0] * 2 + [1e3]
     for n in range(2):
         for t in range(T + 1):
