@@ -56,16 +56,21 @@ def read_frames_csv(path: str, columns: tuple, frames: int, option: str = "--obs
             cell = cell.strip()
             if cell == "" or cell.lower() == "nan":
                 continue
-            try:
-                v = float(cell)
-            except ValueError:
-                raise CliError(f"{option} {path}: row {i + 2}: {cell!r} is not a number") from None
-            if not math.isfinite(v):
-                raise CliError(f"{option} {path}: row {i + 2}: {cell!r} is not finite")
-            out[i, j] = v
+            out[i, j] = finite_cell(cell, f"{option} {path}: row {i + 2}")
     if not np.isfinite(out).all(-1).any():
         raise CliError(f"{option} {path}: no usable frame (every row has an empty or NaN cell)")
     return out
+
+
+def finite_cell(cell: str, where: str) -> float:
+    """A CSV cell as a finite number, or a :class:`CliError` that says ``where`` it is."""
+    try:
+        v = float(cell)
+    except ValueError:
+        raise CliError(f"{where}: {cell.strip()!r} is not a number") from None
+    if not math.isfinite(v):
+        raise CliError(f"{where}: {cell.strip()!r} is not finite")
+    return v
 
 
 def posterior_by_method(scene, observed, method: str = "enumerate", particles: int = 20000, seed: int = 0):

@@ -92,6 +92,21 @@ def _summary(scene, result, n_seen):
     return "\n".join(lines)
 
 
+def reach_record(scene, hand_start, probs, target, timing) -> dict:
+    """The ``reach --json`` object: targets, hand_start, dt, frames, observed_frames,
+    true_target, posterior (one row per observed frame) and timing_s."""
+    return {
+        "targets": scene.targets.tolist(),
+        "hand_start": [float(v) for v in hand_start],
+        "dt": float(scene.body.dt),
+        "frames": int(scene.frames),
+        "observed_frames": int(len(probs)),
+        "true_target": target,
+        "posterior": [[float(p) for p in row] for row in probs],
+        "timing_s": timing,
+    }
+
+
 def run(args) -> int:
     import os
 
@@ -148,16 +163,7 @@ def run(args) -> int:
         save_figure(plot_summary, args.plot, scene, probs, target, final_qpos=final)
 
     if args.json:
-        print_json({
-            "targets": scene.targets.tolist(),
-            "hand_start": [float(v) for v in scene.hand_start()],
-            "dt": float(scene.body.dt),
-            "frames": int(scene.frames),
-            "observed_frames": int(len(probs)),
-            "true_target": target,
-            "posterior": [[float(p) for p in row] for row in probs],
-            "timing_s": timing,
-        })
+        print_json(reach_record(scene, scene.hand_start(), probs, target, timing))
     else:
         print(_summary(scene, result, n_seen))
         if args.plot:

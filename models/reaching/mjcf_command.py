@@ -10,8 +10,8 @@ prints the result (the ``reach`` JSON contract plus ``mjcf``, ``site`` and ``rea
 from __future__ import annotations
 
 from ..cli import CliError
-from ..common.goal_command import leading_goals, plan_and_infer, read_frames_csv, settling_line
-from .command import MAX_REACH_M
+from ..common.goal_command import finite_cell, leading_goals, plan_and_infer, read_frames_csv, settling_line
+from .command import MAX_REACH_M, reach_record
 
 # --- a user's MuJoCo model (--mjcf, or a scene file with an "mjcf" key) ---------------------------
 
@@ -87,7 +87,6 @@ def read_start_csv(path: str) -> dict:
         one row of positions, a row of the wrong length, or a cell that is not a finite number.
     """
     import csv
-    import math
 
     try:
         with open(path, newline="", encoding="utf-8-sig") as f:
@@ -106,16 +105,7 @@ def read_start_csv(path: str) -> dict:
         raise CliError(f"--start {path}: expected one row of positions under the header, got {len(rows) - 1}")
     if len(rows[1]) != len(names):
         raise CliError(f"--start {path}: row 2 has {len(rows[1])} cells, expected {len(names)}")
-    start = {}
-    for name, cell in zip(names, rows[1]):
-        try:
-            v = float(cell)
-        except ValueError:
-            raise CliError(f"--start {path}: joint {name}: {cell.strip()!r} is not a number") from None
-        if not math.isfinite(v):
-            raise CliError(f"--start {path}: joint {name}: {cell.strip()!r} is not finite")
-        start[name] = v
-    return start
+    return {name: finite_cell(cell, f"--start {path}: joint {name}") for name, cell in zip(names, rows[1])}
 
 
 def parse_target_index(text: str, n: int) -> int:
@@ -213,19 +203,8 @@ def run_user_model(args, scene) -> int:
 
         save_figure(plot_posterior, args.plot, probs, target, dt=scene.body.dt)
     if args.json:
-        print_json({
-            "targets": scene.targets.tolist(),
-            "hand_start": [float(v) for v in scene.site_start()],
-            "dt": float(scene.body.dt),
-            "frames": int(scene.frames),
-            "observed_frames": int(len(probs)),
-            "true_target": target,
-            "posterior": [[float(p) for p in row] for row in probs],
-            "timing_s": timing,
-            "mjcf": scene.mjcf,
-            "site": scene.site,
-            "reached": reached,
-        })
+        record = reach_record(scene, scene.site_start(), probs, target, timing)
+        print_json({**record, "mjcf": scene.mjcf, "site": scene.site, "reached": reached})
     else:
         print(_user_model_summary(scene, result, int(np.isfinite(observed).all(-1).sum()), reached))
         if args.plot:

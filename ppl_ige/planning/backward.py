@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from .box_qp import box_qp
+
 __all__ = ["backward_pass"]
 
 
-def backward_pass(A, B, lx, lu, lxx, luu, lux, lam, regularization="control", check=True):
+def backward_pass(A, B, lx, lu, lxx, luu, lux, lam, regularization="control", check=True, bounds=None):
     """The iLQG backward pass (Todorov & Li 2005), vectorized over a batch of N problems.
 
     Regularization (Tassa, Erez & Todorov 2012): ``regularization="control"`` solves with
@@ -29,6 +31,10 @@ def backward_pass(A, B, lx, lu, lxx, luu, lux, lam, regularization="control", ch
     :param regularization: ``"control"`` or ``"state"``.
     :param check: test every ``Q_uu + reg`` for positive definiteness; False skips it (safe
         for Gauss-Newton costs with ``l_uu > 0``, where every ``Q_uu`` is positive definite).
+    :param bounds: None, or ``(lower, upper)`` (N, T, nu) bounds on the control step
+        ``u_lo - U_t``, ``u_hi - U_t``: where the unconstrained step leaves them, ``k`` and
+        ``K`` come from the box-constrained QP (:func:`~ppl_ige.planning.box_qp.box_qp`,
+        control-limited DDP, Tassa, Mansard & Todorov 2014).
     :returns: ``k`` (N, T, nu), ``K`` (N, T, nu, nx), ``dV`` (N, 2) (the expected reduction
         is ``-alpha dV_1 - alpha^2 dV_2``) and ``ok`` (N,), False where some ``Q_uu + reg``
         was not positive definite.
@@ -81,6 +87,14 @@ def backward_pass(A, B, lx, lu, lxx, luu, lux, lam, regularization="control", ch
                 Quu_r = np.where(bad[:, None, None], np.eye(nu), Quu_r)
         rhs = H[:, na:, :na] if reg_ux is None else H[:, na:, :na] + reg_ux[:, t]
         np.negative(np.linalg.inv(Quu_r) @ rhs, out=M[:, na:, :])  # inv: 6x6 SPD, faster than solve
+        if bounds is not None:
+            lo, hi = bounds[0][:, t], bounds[1][:, t]
+            k_t = M[:, na:, nx]
+            out = np.flatnonzero(((k_t < lo - 1e-12) | (k_t > hi + 1e-12)).any(-1))
+            if len(out):
+                k_box, K_box, _ = box_qp(Quu_r[out], rhs[out, :, nx], rhs[out, :, :nx], lo[out], hi[out])
+                M[out, na:, :nx] = K_box
+                M[out, na:, nx] = k_box
         Kk[:, t] = M[:, na:, :]
         Qu_uu[:, t] = H[:, na:, nx:]
         V = MT @ H @ M

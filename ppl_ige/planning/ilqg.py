@@ -11,6 +11,9 @@ Each iteration, for every goal still improving:
    ``k = -(Q_uu + \\lambda I)^{-1} Q_u``, ``K = -(Q_uu + \\lambda I)^{-1} Q_ux``;
    ``V_x = Q_x + K^T Q_uu k + K^T Q_u + Q_ux^T k``,
    ``V_xx = Q_xx + K^T Q_uu K + K^T Q_ux + Q_ux^T K`` (Tassa, Erez & Todorov 2012);
+   with ``control_limits="box"`` the step and gains solve a box-constrained QP instead, so
+   a step never leaves the actuators' ranges and a saturated control gets no feedback
+   (control-limited DDP, Tassa, Mansard & Todorov 2014; :mod:`.box_qp`);
 3. line search over ``alpha`` in ``10^linspace(0, -3, 11)``, largest first: closed-loop
    forward passes ``u_t = U_t + alpha k_t + K_t (x_t - X_t)`` stepped with ``mujoco.batch``
    (every goal still searching in one call per frame), a step accepted when the actual
@@ -84,6 +87,13 @@ class ILQG:
     :param regularization: ``"control"`` (``Q_uu + lambda I``, default) or ``"state"``
         (``V_xx + lambda I``).
     :param fd_eps: finite-difference step.
+    :param control_limits: ``"clip"`` (default): the unconstrained step, controls clipped to
+        the actuators' ranges in the rollouts; ``"box"``: steps and gains respect the ranges
+        through a box-constrained QP in the backward pass (control-limited DDP, Tassa,
+        Mansard & Todorov 2014), so a saturated control gets no feedback gain. Measured here:
+        "box" finds the exact bounded optimum of a saturating linear problem (as "clip" did),
+        took 85 against 66 iterations for the built-in arm's 16 targets, and was no faster on
+        gymnasium's pusher over 1 s; hence not the default.
     :param reinforcement_factor: how much a goal's final-state weight grows each time it ends
         outside the task's tolerance.
     :param max_reinforcements: at most this many re-plans per goal (factor 10 and 4 rounds:
@@ -106,6 +116,7 @@ class ILQG:
     warm_start: str = "neighbour"
     regularization: str = "control"
     fd_eps: float = 1e-6
+    control_limits: str = "clip"
     reinforcement_factor: float = 10.0
     max_reinforcements: int = 4
     warn: bool = True
@@ -113,6 +124,8 @@ class ILQG:
     def __post_init__(self):
         if self.warm_start not in ("none", "neighbour"):
             raise ValueError(f"warm_start must be 'none' or 'neighbour', got {self.warm_start!r}")
+        if self.control_limits not in ("box", "clip"):
+            raise ValueError(f"control_limits must be 'box' or 'clip', got {self.control_limits!r}")
         if self.regularization not in ("control", "state"):
             raise ValueError(f"regularization must be 'control' or 'state', got {self.regularization!r}")
         if self.derivative_skip < 1 or self.final_derivative_skip < 1:
@@ -185,10 +198,11 @@ class ILQG:
         A, B = body.linearize(X, U, self.final_derivative_skip, self.threads, self.fd_eps)
         lx, lu, lxx, luu, lux = task.derivatives(body, X, U, idx)
         check = not getattr(task, "gauss_newton", False)
-        _, K, _, ok = backward_pass(A, B, lx, lu, lxx, luu, lux, np.zeros(N), check=check)
+        box = self._step_bounds(body, U)
+        _, K, _, ok = backward_pass(A, B, lx, lu, lxx, luu, lux, np.zeros(N), check=check, bounds=box)
         if not ok.all():
             _, K2, _, _ = backward_pass(
-                A, B, lx, lu, lxx, luu, lux, np.maximum(lam, self.lambda_min), self.regularization
+                A, B, lx, lu, lxx, luu, lux, np.maximum(lam, self.lambda_min), self.regularization, bounds=box
             )
             K = np.where(ok[:, None, None, None], K, K2)
         timing["final"] = time.perf_counter() - t1
@@ -211,6 +225,13 @@ class ILQG:
             out_of_reach=r(far),
             timing=timing,
         )
+
+    def _step_bounds(self, body, U):
+        """``(u_lo - U, u_hi - U)`` for the box-constrained step, or None (no limited control,
+        or ``control_limits="clip"``)."""
+        if self.control_limits == "clip" or not body._ctrl_limited.any():
+            return None
+        return body._ctrl_lo - U, body._ctrl_hi - U
 
     def _reinforce(self, body, task, x0, out, idx, err, far, timing):
         """Re-plan the goals that stop outside ``task.tolerance`` (but within reach) with their
@@ -329,6 +350,7 @@ class ILQG:
             K = np.zeros((len(a),) + U.shape[1:] + (body.ndx,))
             dV = np.zeros((len(a), 2))
             todo = np.arange(len(a))
+            box = self._step_bounds(body, U[a])
             while len(todo):
                 kk, KK, dd, ok = backward_pass(
                     A[todo],
@@ -341,6 +363,7 @@ class ILQG:
                     lam[a[todo]],
                     self.regularization,
                     check,
+                    None if box is None else (box[0][todo], box[1][todo]),
                 )
                 k[todo], K[todo], dV[todo] = kk, KK, dd
                 bad = todo[~ok]

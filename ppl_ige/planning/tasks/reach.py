@@ -106,10 +106,14 @@ class ReachTask:
     :param hold_weight: weight per state of the hold; None: ``position_weight``.
     :param scaling: ``"body"`` (default, the scales above) or ``"none"`` (raw weights).
     :param tolerance: the final-position requirement in metres (default 0.01); None: none.
+    :param reference_skip: for a body without actuator gravity compensation, ``∂u_g/∂q``
+        (``2 nv`` gravity compensations a state) is evaluated every this many steps and
+        interpolated in between, as the dynamics' derivatives are: 1 gives exact derivatives
+        and the exact optimum of the cost; 8 (default) is several times faster on a body like
+        gymnasium's humanoid and moves the optimum by a few mrad.
     """
 
     gauss_newton = True  # every Hessian is PSD and l_uu > 0: Q_uu is always positive definite
-    REFERENCE_SKIP = 8  # steps between evaluations of the gravity-compensation Jacobian
 
     def __init__(
         self,
@@ -124,6 +128,7 @@ class ReachTask:
         *,
         scaling: str = "body",
         tolerance: float | None = 0.01,
+        reference_skip: int = 8,
     ):
         if targets is None:
             raise ValueError("ReachTask needs targets, an array of shape (*batch, 3)")
@@ -145,6 +150,8 @@ class ReachTask:
         hold_weight = float(position_weight if hold_weight is None else hold_weight)
         if not (np.isfinite(hold_weight) and hold_weight >= 0):
             raise ValueError(f"hold_weight must be a finite non-negative number, got {hold_weight}")
+        if int(reference_skip) != reference_skip or reference_skip < 1:
+            raise ValueError(f"reference_skip must be an integer >= 1, got {reference_skip}")
         if scaling not in ("body", "none"):
             raise ValueError(f"scaling must be 'body' or 'none', got {scaling!r}")
         if tolerance is not None and not (np.isfinite(tolerance) and tolerance > 0):
@@ -161,6 +168,7 @@ class ReachTask:
         self.hold_weight = hold_weight
         self.scaling = scaling
         self.tolerance = None if tolerance is None else float(tolerance)
+        self.reference_skip = int(reference_skip)
         self._flat = targets.reshape(-1, 3)
         self._flat_arrival = None if arrival_frames is None else arrival_frames.reshape(-1)
         self._final_factor = None  # (N,) per flat goal, set by reinforced()
@@ -199,6 +207,7 @@ class ReachTask:
             self.running_position_weight,
             self.scaling,
             self.tolerance,
+            self.reference_skip,
         )
         if self._final_factor is not None:
             key += (self._final_factor,)
@@ -222,6 +231,7 @@ class ReachTask:
             self.hold_weight,
             scaling=self.scaling,
             tolerance=self.tolerance,
+            reference_skip=self.reference_skip,
         )
 
     def __getitem__(self, index) -> "ReachTask":
@@ -346,12 +356,12 @@ class ReachTask:
 
     def _reference_jacobian(self, body, Q) -> np.ndarray:
         """``∂u_g/∂q`` along poses ``Q (N, T, nq)``: ``(N, T, nu, nv)``, evaluated every
-        ``REFERENCE_SKIP`` steps (and at the last) and interpolated linearly in between, as the
+        ``reference_skip`` steps (and at the last) and interpolated linearly in between, as the
         dynamics' derivatives are (each evaluation costs ``2 nv`` gravity compensations)."""
         from ...physics.derivatives import interpolation_grid
 
         T = Q.shape[1]
-        grid, left, right, w = interpolation_grid(T, self.REFERENCE_SKIP)
+        grid, left, right, w = interpolation_grid(T, self.reference_skip)
         G = body.gravity_compensation_jacobian(Q[:, grid])  # (N, G, nu, nv)
         return (1 - w)[None, :, None, None] * G[:, left] + w[None, :, None, None] * G[:, right]
 

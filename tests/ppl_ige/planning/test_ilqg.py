@@ -161,7 +161,7 @@ def test_plan_batches_index_and_fingerprint(arm, all_reaches):
 
 
 def test_non_convergence_warns_with_the_final_error(arm):
-    with pytest.warns(RuntimeWarning, match=r"did not converge .* final errors"):
+    with pytest.warns(RuntimeWarning, match=r"did not (converge|reach) .* final errors"):
         plan = ILQG(max_iterations=1)(arm, ReachTask("hand", default_targets()[15]))
     assert not plan.converged
 
@@ -175,7 +175,7 @@ def test_gravity_reference_cost_equals_builtin_gravity_compensation():
     plain = build_arm(plain_desc)
     kw = dict(tol_fun=1e-7, derivative_skip=2)
     p1 = ILQG(**kw)(compensated, ReachTask("hand", target), horizon=60)
-    p2 = ILQG(**kw)(plain, ReachTask("hand", target), horizon=60)
+    p2 = ILQG(**kw)(plain, ReachTask("hand", target, reference_skip=1), horizon=60)  # exact derivatives
     assert p1.converged and p2.converged
     np.testing.assert_allclose(p2.states, p1.states, atol=2e-3)
     gear = np.array(plain_desc.gear)
