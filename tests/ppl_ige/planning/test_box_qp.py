@@ -1,35 +1,15 @@
 """Control-limited iLQG against the exact box-constrained LQ optimum (bounded linear least
 squares), and the box QP against a brute-force solution."""
 
-import mujoco
 import numpy as np
 import pytest
 from scipy.optimize import lsq_linear, minimize
 
-from ppl_ige.physics import Body
 from ppl_ige.planning import ILQG, ReachTask
 from ppl_ige.planning.box_qp import box_qp
-from tests.ppl_ige.planning.test_ilqg import DT, HEIGHT, MASS, linear_model
+from tests.ppl_ige.planning.test_ilqg import HEIGHT, linear_model, point_mass
 
 T, LIMIT = 20, 0.6
-
-
-def limited_point_mass() -> Body:
-    """test_ilqg's linear point mass with its two forces limited to [-LIMIT, LIMIT] N."""
-    s = mujoco.MjSpec()
-    s.option.timestep = DT
-    s.option.gravity = [0, 0, 0]
-    s.option.integrator = mujoco.mjtIntegrator.mjINT_EULER
-    s.option.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
-    b = s.worldbody.add_body(name="mass", pos=[0, 0, HEIGHT])
-    b.add_joint(name="x", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[1, 0, 0])
-    b.add_joint(name="y", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0, 1, 0])
-    b.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.05, 0, 0], mass=MASS)
-    b.add_site(name="p")
-    for j in ("x", "y"):
-        s.add_actuator(name=j, target=j, trntype=mujoco.mjtTrn.mjTRN_JOINT, ctrllimited=1,
-                       ctrlrange=[-LIMIT, LIMIT])
-    return Body(s.compile(), ("p",), start=np.array([0.1, -0.2, 0.3, 0.0]), horizon=T, name="limited_mass")
 
 
 def bounded_lq(x0, goal, wu, wp, wv):
@@ -45,7 +25,7 @@ def bounded_lq(x0, goal, wu, wp, wv):
 
 
 def test_control_limited_ilqg_finds_the_bounded_lq_optimum():
-    body = limited_point_mass()
+    body = point_mass(force_limit=LIMIT)
     goal = np.array([0.22, -0.1, HEIGHT])  # 0.16 m in 1 s from rest at 0.3 m/s: the forces saturate
     wu, wp, wv = 0.01, 100.0, 1.0
     task = ReachTask("p", goal, control_weight=wu, position_weight=wp, velocity_weight=wv, scaling="none",

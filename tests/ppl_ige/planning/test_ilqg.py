@@ -11,9 +11,10 @@ from ppl_ige.planning import ILQG, Plan, ReachTask, backward_pass
 DT, MASS, HEIGHT = 0.05, 2.0, 0.5
 
 
-def point_mass() -> Body:
+def point_mass(force_limit: float | None = None) -> Body:
     """A point mass on two slide joints, no gravity, damping or contacts: exactly linear dynamics
-    under MuJoCo's semi-implicit Euler step (v' = v + dt u / m, q' = q + dt v')."""
+    under MuJoCo's semi-implicit Euler step (v' = v + dt u / m, q' = q + dt v'); with
+    ``force_limit`` its two forces are limited to ``[-force_limit, force_limit]`` N."""
     s = mujoco.MjSpec()
     s.option.timestep = DT
     s.option.gravity = [0, 0, 0]
@@ -24,8 +25,9 @@ def point_mass() -> Body:
     b.add_joint(name="y", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0, 1, 0])
     b.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.05, 0, 0], mass=MASS)
     b.add_site(name="p")
+    limits = {} if force_limit is None else {"ctrllimited": 1, "ctrlrange": [-force_limit, force_limit]}
     for j in ("x", "y"):
-        s.add_actuator(name=j, target=j, trntype=mujoco.mjtTrn.mjTRN_JOINT)
+        s.add_actuator(name=j, target=j, trntype=mujoco.mjtTrn.mjTRN_JOINT, **limits)
     return Body(s.compile(), ("p",), start=np.array([0.1, -0.2, 0.3, 0.0]), horizon=20, name="point_mass")
 
 
