@@ -37,7 +37,7 @@ def backward_pass(A, B, lx, lu, lxx, luu, lux, lam, regularization="control", ch
         control-limited DDP, Tassa, Mansard & Todorov 2014).
     :returns: ``k`` (N, T, nu), ``K`` (N, T, nu, nx), ``dV`` (N, 2) (the expected reduction
         is ``-alpha dV_1 - alpha^2 dV_2``) and ``ok`` (N,), False where some ``Q_uu + reg``
-        was not positive definite.
+        was not positive definite or a derivative was not finite.
     """
     N, T, nx, nu = B.shape
     na = nx + 1
@@ -78,6 +78,11 @@ def backward_pass(A, B, lx, lu, lxx, luu, lux, lam, regularization="control", ch
     for t in range(T - 1, -1, -1):
         H = lH[:, t] + FT[:, t] @ V @ F[:, t]
         Quu_r = H[:, na:, na:] + reg_uu[:, t]
+        broken = ~np.isfinite(H).all(axis=(-1, -2))  # non-finite derivatives (an unstable rollout)
+        if broken.any():
+            ok &= ~broken
+            H = np.where(broken[:, None, None], 0.0, H)
+            Quu_r = np.where(broken[:, None, None], np.eye(nu), Quu_r)
         if check:
             try:
                 np.linalg.cholesky(Quu_r)

@@ -247,3 +247,21 @@ def test_reach_task_with_arrival_frames_derivatives_match_finite_differences(arm
     np.testing.assert_array_equal(lxx[:, T, 6:, 6:], np.broadcast_to(2 * np.eye(6), (2, 6, 6)))
     np.testing.assert_array_equal(luu, np.broadcast_to(2 * np.eye(6), (2, T, 6, 6)))
     assert not lux.any()
+
+
+def test_backward_pass_flags_non_finite_derivatives():
+    """An unstable rollout's NaN derivatives fail that goal's pass (ok False) and leave the others'."""
+    rng = np.random.default_rng(2)
+    N, T, nx, nu = 3, 5, 4, 2
+    A = np.broadcast_to(np.eye(nx), (N, T, nx, nx)).copy()
+    B = rng.standard_normal((N, T, nx, nu))
+    lx, lu = rng.standard_normal((N, T + 1, nx)), rng.standard_normal((N, T, nu))
+    lxx = np.broadcast_to(np.eye(nx), (N, T + 1, nx, nx)).copy()
+    luu = np.broadcast_to(2 * np.eye(nu), (N, T, nu, nu)).copy()
+    lux = np.zeros((N, T, nu, nx))
+    clean = backward_pass(A, B, lx, lu, lxx, luu, lux, np.zeros(N), check=False)
+    A[1, 2, 0, 0] = np.nan
+    k, K, dV, ok = backward_pass(A, B, lx, lu, lxx, luu, lux, np.zeros(N), check=False)
+    assert ok.tolist() == [True, False, True]
+    for a, b in zip((k, K, dV), clean[:3]):
+        np.testing.assert_array_equal(a[[0, 2]], b[[0, 2]])
