@@ -71,13 +71,10 @@ class Derivatives:
     def _transition_fd(self, d, x, u, A, B, eps, centered):
         """Write ``A, B`` of one control step at ``(x, u)`` (chained over ``frame_skip`` substeps).
 
-        The constraint solver is warm-started from its own solution at ``(x, u)`` (two forward
-        passes from a cold start), so the differences do not depend on what this thread's
-        ``MjData`` computed before, and an iterative solver (PGS) starts near convergence.
+        The constraint solver starts cold (``_set`` zeroes the warm start), so the differences
+        do not depend on what this thread's ``MjData`` computed before.
         """
         self._set(d, x, u)
-        for _ in range(2):
-            mujoco.mj_forward(self._fd_model, d)
         if self.frame_skip == 1:
             mujoco.mjd_transitionFD(self._fd_model, d, eps, centered, A, B, None, None)
             return

@@ -9,6 +9,21 @@ from .box_qp import box_qp
 __all__ = ["backward_pass"]
 
 
+def _without_non_finite(A, B, lx, lu, lxx, luu, lux):
+    """The inputs with every goal whose derivatives are not all finite (an unstable rollout)
+    replaced by a harmless problem (zero dynamics and costs, ``l_uu = I``), and which goals
+    those were, ``(N,)`` bool."""
+    arrays = (A, B, lx, lu, lxx, luu, lux)
+    broken = np.zeros(B.shape[0], dtype=bool)
+    for a in arrays:
+        broken |= ~np.isfinite(a).reshape(a.shape[0], -1).all(-1)
+    if not broken.any():
+        return (*arrays, broken)
+    safe = [np.where(broken.reshape(-1, *(1,) * (a.ndim - 1)), 0.0, a) for a in arrays]
+    safe[5] = np.where(broken[:, None, None, None], np.eye(B.shape[-1]), safe[5])
+    return (*safe, broken)
+
+
 def backward_pass(A, B, lx, lu, lxx, luu, lux, lam, regularization="control", check=True, bounds=None):
     """The iLQG backward pass (Todorov & Li 2005), vectorized over a batch of N problems.
 
@@ -40,6 +55,7 @@ def backward_pass(A, B, lx, lu, lxx, luu, lux, lam, regularization="control", ch
         was not positive definite or a derivative was not finite.
     """
     N, T, nx, nu = B.shape
+    A, B, lx, lu, lxx, luu, lux, broken = _without_non_finite(A, B, lx, lu, lxx, luu, lux)
     na = nx + 1
     nz = na + nu
     F = np.zeros((N, T, na, nz))
@@ -68,7 +84,7 @@ def backward_pass(A, B, lx, lu, lxx, luu, lux, lam, regularization="control", ch
         raise ValueError(f"regularization must be 'control' or 'state', got {regularization!r}")
     Kk = np.empty((N, T, nu, na))
     Qu_uu = np.empty((N, T, nu, 1 + nu))
-    ok = np.ones(N, dtype=bool)
+    ok = ~broken
     M = np.zeros((N, nz, na))
     M[:, :na, :] = np.eye(na)
     MT = np.swapaxes(M, -1, -2)
@@ -78,11 +94,6 @@ def backward_pass(A, B, lx, lu, lxx, luu, lux, lam, regularization="control", ch
     for t in range(T - 1, -1, -1):
         H = lH[:, t] + FT[:, t] @ V @ F[:, t]
         Quu_r = H[:, na:, na:] + reg_uu[:, t]
-        broken = ~np.isfinite(H).all(axis=(-1, -2))  # non-finite derivatives (an unstable rollout)
-        if broken.any():
-            ok &= ~broken
-            H = np.where(broken[:, None, None], 0.0, H)
-            Quu_r = np.where(broken[:, None, None], np.eye(nu), Quu_r)
         if check:
             try:
                 np.linalg.cholesky(Quu_r)
