@@ -31,12 +31,11 @@ DOORS = np.array([[-1.0, 2.0, 0.0], [1.0, 2.0, 0.0]])
 def door_task(door) -> ReachTask:
     """Walk the puck to door(s) ``door`` (an index tensor of any shape) and stop there.
 
-    The weights are the room's own, in physical units (``scaling="none"``: 0.01 per squared
-    newton of push, 1000 per square metre of final miss), as the room was tuned; the
-    body-scaled defaults of ``ReachTask`` would serve too, with other numbers.
+    ``ReachTask``'s body-scaled costs with a hundredth of the default control weight (the
+    puck's motors have no range, so a control's scale is the force that moves the puck 1 m
+    in half the horizon, :func:`ppl_ige.physics.scales.control_scales`).
     """
-    return ReachTask("puck", DOORS[np.asarray(door)], control_weight=0.01, position_weight=1e3,
-                     scaling="none")
+    return ReachTask("puck", DOORS[np.asarray(door)], control_weight=0.01)
 
 
 @dataclass
