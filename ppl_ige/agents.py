@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 
 import pyro.distributions as dist
 import torch
+from torch.distributions.utils import lazy_property
 
 from .planning.belief_grid import BeliefGrid
 
@@ -190,10 +191,9 @@ class GridBeliefAgent:
         cells, worlds, pair_at, belief_at, table = self._q_table(belief, state, world)
         beta = self.beta.reshape(-1, 1, 1, 1, 1).to(table.dtype)
         p = torch.softmax(beta * (table - table.amax(2, keepdim=True)), -2)       # (K, U, N, A, D)
-        p = torch.einsum("kunad,uab->undkb", p, self._observed_action[worlds, cells].to(p.dtype))
-        p = p[pair_at, belief_at, self.desire]                                     # (batch, K, A)
-        p = p.squeeze(-2) if self.beta.dim() == 0 else p.movedim(-2, 0)
-        return dist.Categorical(logits=p.double().log())
+        p = torch.einsum("kunad,uab->kundb", p, self._observed_action[worlds, cells].to(p.dtype))
+        p = p[:, pair_at, belief_at, self.desire]                                  # (K, batch, A)
+        return _categorical((p[0] if self.beta.dim() == 0 else p).double())
 
     def percept_distribution(self, state, world) -> dist.Categorical:
         """P(o | cell ``state``, ``world``), batch shape = broadcast(state, world)."""
@@ -208,10 +208,20 @@ class GridBeliefAgent:
         return _categorical(self._transitions[cell, world, belief])
 
 
+class ExactCategorical(dist.Categorical):
+    """A categorical made from probabilities whose log-probabilities keep exact zeros exact:
+    ``logits = log(probs)`` (log 0 = -inf), where ``Categorical(probs=...)`` would clamp them to
+    log(eps). The probabilities are stored as given (normalized over the last axis), so a caller
+    that reads ``.probs`` pays for no logarithm or softmax over the whole table."""
+
+    @lazy_property
+    def logits(self) -> torch.Tensor:
+        return self.probs.log()
+
+
 def _categorical(probs: torch.Tensor) -> dist.Categorical:
-    """A categorical over the last axis of ``probs`` that keeps exact zeros exact (log 0 = -inf;
-    ``Categorical(probs=...)`` would clamp them to log(eps))."""
-    return dist.Categorical(logits=probs.log())
+    """An :class:`ExactCategorical` over the last axis of ``probs``."""
+    return ExactCategorical(probs=probs)
 
 
 def _support_transitions(percepts: torch.Tensor, support: BeliefSupport) -> torch.Tensor:

@@ -22,7 +22,10 @@ from .data import ANALYSED_EXCLUDED
 from .people import People
 
 __all__ = ["SCALE_MIN", "analysed_scenarios", "people_summary", "correlation_with_people", "best_beta",
-           "exp2_in_release_order"]
+           "exp2_in_release_order", "bootstrap_summaries"]
+
+BETA_FREE_TOLERANCE = 1e-9
+"""Predictions that differ by no more than this across betas do not depend on beta."""
 
 SCALE_MIN = {(1, "belief"): 1.0, (2, "world"): 0.0}
 """The bottom of the rating scale of each quantity people rated as a distribution; these are
@@ -141,8 +144,13 @@ def _interval(values: np.ndarray) -> tuple[float, float]:
     return float(lo), float(hi)
 
 
-def _boot_summaries(people: People, quantity: str, scenarios: list[int], n_boot: int, seed: int):
-    """People's summary, (scenarios, options), and its bootstrap replicates (n_boot, scenarios, options)."""
+def bootstrap_summaries(people: People, quantity: str, scenarios: Sequence[int], n_boot: int, seed: int):
+    """People's summary (:func:`people_summary`) and the same in each bootstrap resample of the
+    subjects (with replacement; seeded numpy Generator).
+
+    :returns: ``(point, boot)``: (len(scenarios), options) and (n_boot, len(scenarios), options).
+    """
+    scenarios = [int(s) for s in scenarios]
     ratings = _select(people, quantity, scenarios)
     point = _summarize(_weighted_means(ratings, np.ones((1, len(ratings)))), people.experiment, quantity)[0]
     weights = _bootstrap_weights(len(ratings), n_boot, seed)
@@ -167,7 +175,7 @@ def correlation_with_people(model, people: People, quantity: str, scenarios: Seq
     """
     chosen = _scenarios(people, scenarios)
     predicted = _model_rows(model, people, chosen).ravel()
-    point, boot = _boot_summaries(people, quantity, chosen, n_boot, seed)
+    point, boot = bootstrap_summaries(people, quantity, chosen, n_boot, seed)
     r = float(_pearson_rows(point.ravel(), predicted))
     rs = _pearson_rows(boot.reshape(n_boot, -1), predicted)
     return {"r": r, "ci": _interval(rs), "n": int(predicted.size)}
@@ -183,15 +191,19 @@ def best_beta(predictions_by_beta: Mapping, people: People, quantity: str,
     :param people, quantity, scenarios, n_boot, seed: as for :func:`correlation_with_people`.
     :returns: ``{"beta", "r", "ci": (lo, hi), "r_by_beta": {beta: r}}``: the best beta and its
         r, the 95% percentile interval of the best beta over the resamples (each resample
-        recomputes every beta's r with the same subjects).
+        recomputes every beta's r with the same subjects). Where the predictions do not depend
+        on beta (within :data:`BETA_FREE_TOLERANCE`; TrueBelief's beliefs), no beta is best:
+        ``beta`` and ``ci`` are None.
     """
     if not predictions_by_beta:
         raise ValueError("best_beta: no predictions")
     chosen = _scenarios(people, scenarios)
     betas = [float(b) for b in predictions_by_beta]
     predicted = np.stack([_model_rows(p, people, chosen).ravel() for p in predictions_by_beta.values()])
-    point, boot = _boot_summaries(people, quantity, chosen, n_boot, seed)
+    point, boot = bootstrap_summaries(people, quantity, chosen, n_boot, seed)
     r = np.array([_pearson_rows(point.ravel(), p) for p in predicted])
+    if np.ptp(predicted, axis=0).max() <= BETA_FREE_TOLERANCE:
+        return {"beta": None, "r": float(r[0]), "ci": None, "r_by_beta": dict(zip(betas, r.tolist()))}
     rs = np.stack([_pearson_rows(boot.reshape(n_boot, -1), p) for p in predicted], axis=1)
     best = int(np.nanargmax(r))
     boot_best = np.asarray(betas)[np.nanargmax(np.where(np.isnan(rs), -np.inf, rs), axis=1)]

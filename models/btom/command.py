@@ -6,6 +6,8 @@ Examples::
     ppl-ige food-trucks --model true-belief --json          # all 78 scenarios, TrueBelief lesion
     ppl-ige food-trucks --layout 1 --world M --path "2,2 1,2 1,3 1,4 2,4 3,4"   # a path of your own
     ppl-ige food-trucks --experiment 2 --scenario 4 --json  # food carts
+    ppl-ige food-trucks --compare-people --plot people.png  # the models against people's judgments
+    ppl-ige food-trucks --experiment 2 --compare-people --people my_lab.csv --json
 """
 
 from __future__ import annotations
@@ -13,13 +15,16 @@ from __future__ import annotations
 import math
 import sys
 
-from ..cli import CliError, add_command, print_json, save_figure
+from ..cli import CliError, add_command, integer_at_least, print_json, save_figure, seed
 
 WORLD_NAMES = {"L": 0, "M": 1, "none": 2}
 DEFAULT_BETA = {1: 2.5, 2: 1.5}
 
 
 def register(subparsers) -> None:
+    from .data_command import register as register_data
+
+    register_data(subparsers)
     p = add_command(subparsers, "food-trucks",
                     help="infer an agent's desires and beliefs from its path (BToM food trucks)",
                     description="Beliefs and desires from a path (Baker et al. 2017, Experiments 1 and 2).",
@@ -38,7 +43,17 @@ def register(subparsers) -> None:
                    help="wall layout of a path of your own (with --path)")
     p.add_argument("--path", help='cells "x,y x,y ... [eat]" (1-based, Experiment 1 coordinates)')
     p.add_argument("--data", metavar="DIR",
-                   help="BToM data directory (default: $PPL_IGE_DATA or ../shared/data/btom)")
+                   help="BToM data directory (default: $PPL_IGE_DATA, else where `ppl-ige data fetch` "
+                        "puts them)")
+    p.add_argument("--compare-people", action="store_true",
+                   help="hold BToM, TrueBelief, NoCost and the authors' motion heuristic against people's "
+                        "judgments: r with a bootstrap interval, the best beta (--plot: scatter and bars)")
+    p.add_argument("--people", metavar="FILE.csv",
+                   help="people's judgments in the long CSV format (default: the release's, from the data "
+                        "directory)")
+    p.add_argument("--boot", type=integer_at_least(1), default=1000,
+                   help="bootstrap resamples of the subjects (with --compare-people; default 1000)")
+    p.add_argument("--seed", type=seed, default=0, help="seed of the bootstrap (default 0)")
     p.set_defaults(func=run)
 
 
@@ -46,6 +61,17 @@ def _check(args) -> float:
     beta = DEFAULT_BETA[args.experiment] if args.beta is None else args.beta
     if not (math.isfinite(beta) and beta > 0):
         raise CliError(f"--beta must be a number > 0, got {beta}")
+    if args.compare_people:
+        options = (("--scenario", args.scenario), ("--path", args.path), ("--world", args.world),
+                   ("--layout", args.layout))
+        given = [name for name, value in options if value is not None]
+        if args.model != "btom":
+            given.append("--model")
+        if given:
+            raise CliError(f"--compare-people runs every model on every scenario; drop {', '.join(given)}")
+        return beta
+    if args.people is not None:
+        raise CliError("--people goes with --compare-people")
     if args.path is not None:
         if args.experiment != 1:
             raise CliError("--path scores Experiment 1 paths only")
@@ -67,6 +93,8 @@ def run(args) -> int:
     from ppl_ige.threads import torch_threads
 
     with torch_threads(1):          # many small tensor ops: threads cost more than they give
+        if args.compare_people:
+            return _run_compare(args, beta)
         if args.experiment == 2:
             return _run_exp2(args, beta)
         return _run_exp1(args, beta)
@@ -140,6 +168,55 @@ def _run_exp1(args, beta: float) -> int:
     _print_timing(result)
     if args.plot is not None:
         print(f"plot saved to {args.plot}")
+    return 0
+
+
+def _run_compare(args, beta: float) -> int:
+    from ppl_ige.models.btom import data as btom_data
+    from ppl_ige.models.btom.people_comparison import compare_with_people
+
+    loader = btom_data.load_exp1 if args.experiment == 1 else btom_data.load_exp2
+    try:
+        data = loader(args.data)
+        people = btom_data.load_people(args.experiment, args.data if args.people is None else None,
+                                       args.people)
+        heuristic = btom_data.load_motion_heuristic(args.experiment, data.directory, data.stimuli)
+    except (btom_data.DataNotFound, ValueError) as e:
+        raise CliError(str(e)) from None
+    show_progress = not args.json and sys.stderr.isatty()
+    try:
+        comparison = compare_with_people(args.experiment, people, data, beta=beta, motion_heuristic=heuristic,
+                                         n_boot=args.boot, seed=args.seed, progress=show_progress)
+    except (KeyError, ValueError) as e:
+        raise CliError(str(e).strip("'\"")) from None
+    saved = []
+    if args.plot is not None:
+        from pathlib import Path
+
+        from ppl_ige.models.btom.people_plots import plot_group_bars, plot_scatter
+
+        bars = Path(args.plot)
+        bars = str(bars.with_name(f"{bars.stem}_bars{bars.suffix or '.png'}"))
+        save_figure(plot_scatter, args.plot, comparison)
+        save_figure(plot_group_bars, bars, comparison, models=("btom", "true-belief", "no-cost"))
+        saved = [args.plot, bars]
+    if args.json:
+        print_json(comparison.to_json())
+        return 0
+    print(f"Experiment {args.experiment}: models against {len(people.subjects)} people's judgments, "
+          f"{len(comparison.scenarios)} scenarios, {args.boot} bootstrap resamples of the subjects")
+    print("  model             quantity  beta   r      95% CI            best beta (95% CI)")
+    for model, by_quantity in comparison.stats.items():
+        for q, st in by_quantity.items():
+            b = comparison.betas[model]
+            fit = ("-" if st["best_beta"] is None
+                   else f"{st['best_beta']:g} ({st['best_beta_ci'][0]:g}-{st['best_beta_ci'][1]:g})")
+            print(f"  {model:17s} {q:8s}  {'-' if b is None else f'{b:g}':5s}  {st['r']:.3f}  "
+                  f"[{st['ci'][0]:.3f}, {st['ci'][1]:.3f}]  {fit}")
+    t = comparison.timing_s
+    print(f"timing: models {t['models']:.1f} s, comparison {t['compare']:.2f} s")
+    for path in saved:
+        print(f"plot saved to {path}")
     return 0
 
 

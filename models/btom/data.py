@@ -1,13 +1,14 @@
 """Where the BToM data live, and loading both experiments' files.
 
-The food-truck and food-cart stimuli, Experiment 1's percept model and the reference
-predictions (Baker, Jara-Ettinger, Saxe & Tenenbaum 2017, public release clbaker/BToM,
-converted to JSON) stay outside the repository. They are found, in order, at
+The food-truck and food-cart stimuli, Experiment 1's percept model, the reference
+predictions and people's judgments (Baker, Jara-Ettinger, Saxe & Tenenbaum 2017, public
+release clbaker/BToM, converted by ``ppl-ige data fetch``: :mod:`.fetch`) stay outside the
+repository. They are found, in order, at
 
 1. the directory a user names (``--data DIR`` on the command line),
 2. the environment variable ``PPL_IGE_DATA``,
-3. ``../shared/data/btom`` beside the repository root (the parent of the ``ppl_ige``
-   package directory for an editable install), or beside the current working directory.
+3. the user's data directory, where ``ppl-ige data fetch`` puts them
+   (:func:`user_data_dir`: ``platformdirs.user_data_path("ppl_ige") / "btom"``).
 
 Every file goes through one reader (:func:`read_json`), whose errors are one line naming
 the file: :class:`DataNotFound` for a missing file, ``ValueError`` for one that is not JSON
@@ -22,14 +23,14 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 
-import ppl_ige
-
-__all__ = ["find_data_dir", "DataNotFound", "read_json", "load_exp1", "Exp1Data", "load_exp2", "Exp2Data",
-           "ANALYSED_EXCLUDED"]
+__all__ = ["find_data_dir", "user_data_dir", "DataNotFound", "read_json", "load_exp1", "Exp1Data",
+           "load_exp2", "Exp2Data", "load_people", "load_motion_heuristic", "ANALYSED_EXCLUDED"]
 
 ENV_VAR = "PPL_IGE_DATA"
 EXP1_FILES = ("exp1_stimuli.json", "exp1_percepts.json", "exp1_reference_predictions.json")
 EXP2_FILES = ("exp2_stimuli.json", "exp2_reference_predictions.json")
+PEOPLE_FILES = {1: "exp1_people.csv", 2: "exp2_people.csv"}
+MOTION_HEURISTIC_FILES = {1: "exp1_motion_heuristic.json", 2: "exp2_motion_heuristic.json"}
 ANALYSED_EXCLUDED = (11, 12, 22, 71, 72)
 """Experiment 1 scenarios the authors left out of the analysis (flagged irrational)."""
 
@@ -38,10 +39,12 @@ class DataNotFound(FileNotFoundError):
     """None of the places the BToM data may live holds them, or a file is missing."""
 
 
-def _default_candidates() -> list[Path]:
-    repo_root = Path(ppl_ige.__file__).resolve().parent.parent
-    return [repo_root.parent / "shared" / "data" / "btom",
-            Path.cwd().resolve().parent / "shared" / "data" / "btom"]
+def user_data_dir() -> Path:
+    """Where ``ppl-ige data fetch`` stores the data by default: the user's data directory for
+    ppl_ige (platformdirs; e.g. ``~/.local/share/ppl_ige/btom`` on Linux)."""
+    import platformdirs
+
+    return platformdirs.user_data_path("ppl_ige") / "btom"
 
 
 def _looks_like_btom(path: Path) -> bool:
@@ -49,8 +52,7 @@ def _looks_like_btom(path: Path) -> bool:
 
 
 def find_data_dir(explicit: str | os.PathLike | None = None) -> Path:
-    """The BToM data directory: ``explicit``, else ``$PPL_IGE_DATA``, else ``../shared/data/btom``
-    beside the repository root (or beside the working directory).
+    """The BToM data directory: ``explicit``, else ``$PPL_IGE_DATA``, else :func:`user_data_dir`.
 
     An explicit directory or environment variable that does not hold the files is an error
     (never silently replaced by the default).
@@ -70,14 +72,12 @@ def find_data_dir(explicit: str | os.PathLike | None = None) -> Path:
         if _looks_like_btom(path):
             return path.resolve()
         raise DataNotFound(f"no BToM data in ${ENV_VAR}={path} (expected {EXP1_FILES[0]} and friends there)")
-    candidates = _default_candidates()
-    for path in candidates:
-        if _looks_like_btom(path):
-            return path
-    tried = " or ".join(str(p) for p in dict.fromkeys(candidates))
+    path = user_data_dir()
+    if _looks_like_btom(path):
+        return path.resolve()
     raise DataNotFound(
-        f"BToM data not found: pass --data DIR, or set ${ENV_VAR}, or put them at {tried} "
-        "(get them from the authors' repository clbaker/BToM, folder BeliefDesireInference)"
+        f"BToM data not found in {path}: run `ppl-ige data fetch` (downloads the authors' release "
+        f"clbaker/BToM and converts it), or pass --data DIR, or set ${ENV_VAR}"
     )
 
 
@@ -213,3 +213,55 @@ def load_exp2(data_dir: str | os.PathLike | None = None) -> Exp2Data:
     """Read Experiment 2's stimuli and reference predictions (``data_dir`` and the errors as for
     :func:`load_exp1`, the two files in place of three)."""
     return _load(Exp2Data, data_dir, EXP2_FILES, 2)
+
+
+def load_people(experiment: int, data_dir: str | os.PathLike | None = None,
+                path: str | os.PathLike | None = None):
+    """People's judgments of one experiment, in the long CSV format (:mod:`.people`).
+
+    :param experiment: 1 or 2.
+    :param data_dir: the data directory (default: see :func:`find_data_dir`), holding
+        ``exp1_people.csv`` / ``exp2_people.csv`` as ``ppl-ige data fetch`` writes them.
+    :param path: a CSV of one's own instead (e.g. a replication's).
+    :returns: :class:`.people.People`.
+    :raises DataNotFound: no such file (one line, saying how to get one).
+    :raises ValueError: a file that is not in the format, or of the other experiment.
+    """
+    from .people import read_people_csv
+
+    if path is None:
+        path = find_data_dir(data_dir) / PEOPLE_FILES[experiment]
+        if not Path(path).is_file():
+            raise DataNotFound(f"{path} is missing (people's judgments): run `ppl-ige data fetch` "
+                               "or pass --people FILE.csv")
+    elif not Path(path).is_file():
+        raise DataNotFound(f"--people {path}: no such file")
+    people = read_people_csv(path)
+    if people.experiment != experiment:
+        raise ValueError(f"{path} holds Experiment {people.experiment}'s judgments, "
+                         f"not Experiment {experiment}'s")
+    return people
+
+
+def load_motion_heuristic(experiment: int, data_dir: str | os.PathLike | None = None,
+                          stimuli: dict | None = None):
+    """The authors' motion-heuristic predictions, in people's scenario order, or None where the
+    data directory has none (an older copy).
+
+    :param experiment: 1 or 2.
+    :param stimuli: Experiment 2's parsed stimuli (their ``presentation_order`` reorders the
+        model-order file into people's order); needed for experiment 2.
+    :returns: quantity -> array: Experiment 1 ``desire``, ``belief`` (78, 3); Experiment 2
+        ``world`` (19, 6).
+    """
+    import numpy as np
+
+    path = find_data_dir(data_dir) / MOTION_HEURISTIC_FILES[experiment]
+    if not path.is_file():
+        return None
+    raw = read_json(path)
+    if experiment == 1:
+        return {q: np.asarray(raw[q], dtype=float) for q in ("desire", "belief")}
+    from .against_people import exp2_in_release_order
+
+    return {"world": exp2_in_release_order(raw["world"], stimuli)}

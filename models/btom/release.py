@@ -4,9 +4,14 @@ The release (Baker, Jara-Ettinger, Saxe & Tenenbaum 2017, repository clbaker/BTo
 commit :data:`RELEASE_COMMIT`, laid out as in that repository) holds MATLAB ``.mat`` files.
 :func:`convert_exp1` builds ``exp1_stimuli.json``, ``exp1_percepts.json`` and
 ``exp1_reference_predictions.json`` from them; :func:`convert_exp2` builds
-``exp2_reference_predictions.json`` (Experiment 2's stimuli exist in the release only as
-MATLAB code and are not converted). :func:`check_release` verifies every file read here
-against :data:`RELEASE_SHA256` first; :func:`write_converted` writes the objects atomically.
+``exp2_reference_predictions.json`` and ``exp2_stimuli.json`` (Experiment 2's stimuli exist in
+the release only as MATLAB code, which :mod:`.carts_stimuli` encodes);
+:func:`convert_people` turns people's judgments into the long CSV of :mod:`.people`
+(``exp1_people.csv``, ``exp2_people.csv``); :func:`convert_motion_heuristic` the authors'
+motion-heuristic predictions into ``exp1_motion_heuristic.json`` and
+``exp2_motion_heuristic.json``. :func:`convert_release` is all of them, with a manifest
+``RELEASE.json``. :func:`check_release` verifies every file read here against
+:data:`RELEASE_SHA256` first; :func:`write_converted` writes the files atomically.
 
 Numbers are rounded as the project's JSON files have them: model predictions to 5
 decimals, the percept model to 6.
@@ -24,10 +29,14 @@ from pathlib import Path
 import numpy as np
 import scipy.io
 
+from .carts_stimuli import exp2_stimuli
 from .data import ANALYSED_EXCLUDED
+from .people import People, load_exp1_people, load_exp2_people, write_people_csv
 
-__all__ = ["RELEASE_COMMIT", "RELEASE_SHA256", "check_release", "convert_exp1", "convert_exp2",
-           "write_converted"]
+__all__ = ["RELEASE_REPOSITORY", "RELEASE_COMMIT", "RELEASE_SHA256", "check_release", "convert_exp1",
+           "convert_exp2", "convert_people", "convert_motion_heuristic", "convert_release", "write_converted"]
+
+RELEASE_REPOSITORY = "clbaker/BToM"
 
 RELEASE_COMMIT = "e9ab9c14a23cf2a2e49209ca6b83053be7dc5595"
 
@@ -43,6 +52,10 @@ EXP2_RESULTS_MAT = {
     "true_belief": "WhatisWhere/Data/TrueBelief/discount0.999900-cost1.0/results/results.mat",
     "no_cost": "WhatisWhere/Data/NoCost/discount0.999900-cost0.0/results/results.mat",
 }
+PEOPLE_FILES = ("BeliefDesireInference/data/human_data.mat", "WhatisWhere/Data/carts.csv",
+                "WhatisWhere/Data/carts-mean.csv")
+MOTION_HEURISTIC_MAT = {1: "BeliefDesireInference/data/motionheuristic_results_complete.mat",
+                        2: "WhatisWhere/Data/MotionHeuristic/results.mat"}
 
 RELEASE_SHA256 = {
     STIMULI_MAT: "17b2032f1e031fe6c5acdf8bbca7f63441218700af1ad2d860ab1271684dbedd",
@@ -53,6 +66,11 @@ RELEASE_SHA256 = {
     EXP2_RESULTS_MAT["btom"]: "9e5333803f5f549afbd52a26f302ae4a5cae340dae5d18debcb73833ecd36d0e",
     EXP2_RESULTS_MAT["true_belief"]: "c49732d9774dd57492ad30463b3c43862e0e800957d28dcf62f2634e49f9c0ef",
     EXP2_RESULTS_MAT["no_cost"]: "a846253099809ea397548449cc98c96ce4faca7fa3fa266a044848b9a1c79478",
+    PEOPLE_FILES[0]: "42795b261f4bd3d4886c49efb40d6bb4b2e8bbb53f0eb3b0c09518e15af86c6c",
+    PEOPLE_FILES[1]: "d9673245778f8307eb47e078e9a8a0b88189212aba77c677623e7ed625033370",
+    PEOPLE_FILES[2]: "a7f3ccd7e86b1447e66eee08e229c65e4f3c15740a0941267c877e89ccb4fb02",
+    MOTION_HEURISTIC_MAT[1]: "f467cd079c013728ef834b90d5da3f6f73b2b35681606df818ebdf08f9237ca2",
+    MOTION_HEURISTIC_MAT[2]: "b0d9d1308ae2f4f78fb46c713c3d7fefd5288208184fcc69af2690fce55ef2a9",
 }
 """SHA-256 of every release file the conversion reads (from the release's SHA256SUMS)."""
 
@@ -244,14 +262,15 @@ def convert_exp1(release_dir: str | os.PathLike) -> dict[str, object]:
 
 
 def convert_exp2(release_dir: str | os.PathLike) -> dict[str, object]:
-    """``exp2_reference_predictions.json`` from WhatisWhere/Data/*/results/results.mat.
+    """``exp2_reference_predictions.json`` from WhatisWhere/Data/*/results/results.mat, and
+    ``exp2_stimuli.json`` from :func:`.carts_stimuli.exp2_stimuli` (code, not release files).
 
     Each model's ``results`` is (6 arrangements, 19 scenarios in model order, 20 betas),
     reordered to [beta][scenario][arrangement] and rounded to 5 decimals; ``beta_values`` is
     :data:`EXP2_BETAS`.
 
     :param release_dir: the release's root.
-    :returns: {"exp2_reference_predictions.json": ...}.
+    :returns: {"exp2_stimuli.json": ..., "exp2_reference_predictions.json": ...}.
     :raises ValueError: from :func:`check_release`, or if a ``results`` has another number of betas.
     """
     root = check_release(release_dir, tuple(EXP2_RESULTS_MAT.values()))
@@ -263,11 +282,66 @@ def convert_exp2(release_dir: str | os.PathLike) -> dict[str, object]:
         models[name] = np.round(np.transpose(results, (2, 1, 0)), PREDICTION_DECIMALS).tolist()
     reference = {"source": EXP2_REFERENCE_SOURCE, "layout": EXP2_REFERENCE_LAYOUT,
                  "beta_values": list(EXP2_BETAS), "models": models}
-    return {"exp2_reference_predictions.json": reference}
+    return {"exp2_stimuli.json": exp2_stimuli(), "exp2_reference_predictions.json": reference}
+
+
+def convert_people(release_dir: str | os.PathLike) -> dict[str, object]:
+    """People's judgments of both experiments (:func:`.people.load_exp1_people`,
+    :func:`.people.load_exp2_people`), to be written in the long CSV format.
+
+    :returns: {"exp1_people.csv": People, "exp2_people.csv": People}.
+    :raises ValueError: from :func:`check_release`, or the loaders' checks of the means.
+    """
+    root = check_release(release_dir, PEOPLE_FILES)
+    return {"exp1_people.csv": load_exp1_people(root), "exp2_people.csv": load_exp2_people(root)}
+
+
+def convert_motion_heuristic(release_dir: str | os.PathLike) -> dict[str, object]:
+    """The authors' motion-heuristic predictions, the reference row of the comparison with people.
+
+    Experiment 1: ``desire_model`` and ``belief_model`` (3, 78) of
+    motionheuristic_results_complete.mat as (78, 3); Experiment 2: ``results`` (6, 19) of
+    WhatisWhere/Data/MotionHeuristic/results.mat as (19, 6), scenarios in model order as in
+    ``exp2_reference_predictions.json``. Rounded to 5 decimals.
+
+    :returns: {"exp1_motion_heuristic.json": ..., "exp2_motion_heuristic.json": ...}.
+    """
+    root = check_release(release_dir, tuple(MOTION_HEURISTIC_MAT.values()))
+    exp1 = _load(root, MOTION_HEURISTIC_MAT[1])
+    exp2 = _load(root, MOTION_HEURISTIC_MAT[2])["results"]
+    return {
+        "exp1_motion_heuristic.json": {
+            "source": f"{RELEASE_REPOSITORY} {MOTION_HEURISTIC_MAT[1]}",
+            "layout": "quantity[scenario_index][k], scenario_index 0..77 = id 1..78, k as in the "
+                      "reference file",
+            **{q: np.round(exp1[f"{q}_model"].T, PREDICTION_DECIMALS).tolist()
+               for q in ("desire", "belief")}},
+        "exp2_motion_heuristic.json": {
+            "source": f"{RELEASE_REPOSITORY} {MOTION_HEURISTIC_MAT[2]}",
+            "layout": "world[scenario_index][arrangement], scenarios in model order (exp2_stimuli.json)",
+            "world": np.round(exp2.T, PREDICTION_DECIMALS).tolist()},
+    }
+
+
+def convert_release(release_dir: str | os.PathLike) -> dict[str, object]:
+    """Everything ppl_ige reads, from the release: :func:`convert_exp1`, :func:`convert_exp2`,
+    :func:`convert_people`, :func:`convert_motion_heuristic`, and ``RELEASE.json`` naming the
+    repository, the commit and the SHA-256 of every release file read.
+
+    :raises ValueError: (one line) the folder is not the release, a file is missing or its
+        checksum differs.
+    """
+    root = check_release(release_dir)
+    objects = {**convert_exp1(root), **convert_exp2(root), **convert_people(root),
+               **convert_motion_heuristic(root)}
+    objects["RELEASE.json"] = {"repository": RELEASE_REPOSITORY, "commit": RELEASE_COMMIT,
+                               "files": dict(RELEASE_SHA256)}
+    return objects
 
 
 def write_converted(objects: dict[str, object], dest_dir: str | os.PathLike) -> Path:
-    """Write each object as JSON file ``dest_dir/<name>``, all or nothing.
+    """Write each object as file ``dest_dir/<name>``, all or nothing: a :class:`.people.People`
+    in the long CSV format, anything else as JSON.
 
     The files go into a temporary directory beside ``dest_dir``, which then replaces
     ``dest_dir`` (an existing ``dest_dir`` is moved aside first and removed after). On any
@@ -282,6 +356,9 @@ def write_converted(objects: dict[str, object], dest_dir: str | os.PathLike) -> 
     tmp = Path(tempfile.mkdtemp(prefix=f".{dest.name}.", dir=dest.parent))
     try:
         for name, obj in objects.items():
+            if isinstance(obj, People):
+                write_people_csv(obj, tmp / name)
+                continue
             with open(tmp / name, "w") as fh:
                 json.dump(obj, fh)
         _swap_in(tmp, dest)

@@ -14,16 +14,18 @@ from ppl_ige.models.btom.data import (
     load_exp1,
     load_exp2,
     read_json,
+    user_data_dir,
 )
 
 
 @pytest.fixture
 def copy_of_data(tmp_path):
     """A copy of the data directory that a test may break."""
-    source = find_data_dir()
+    source, copy = find_data_dir(), tmp_path / "copy"
+    copy.mkdir()
     for name in EXP1_FILES + EXP2_FILES:
-        shutil.copy(source / name, tmp_path / name)
-    return tmp_path
+        shutil.copy(source / name, copy / name)
+    return copy
 
 
 def test_both_experiments_load_from_one_directory():
@@ -63,13 +65,33 @@ def test_read_json_reads_what_json_reads(tmp_path):
         read_json(tmp_path / "y.json", "a test needs it")
 
 
-def test_directory_lookup_order(tmp_path, monkeypatch):
+def test_directory_lookup_order(tmp_path, monkeypatch, copy_of_data):
     assert (find_data_dir() / "exp1_stimuli.json").is_file()
     with pytest.raises(DataNotFound, match="--data"):
-        find_data_dir(tmp_path)
-    monkeypatch.setenv("PPL_IGE_DATA", str(tmp_path))
+        find_data_dir(tmp_path / "empty")
+    monkeypatch.setenv("PPL_IGE_DATA", str(tmp_path / "empty"))
     with pytest.raises(DataNotFound, match="PPL_IGE_DATA"):
         find_data_dir()
+    home = tmp_path / "home"
+    monkeypatch.delenv("PPL_IGE_DATA")
+    monkeypatch.setenv("XDG_DATA_HOME", str(home))
+    assert user_data_dir() == home / "ppl_ige" / "btom"
+    with pytest.raises(DataNotFound, match="ppl-ige data fetch") as err:
+        find_data_dir()
+    assert str(user_data_dir()) in str(err.value) and "\n" not in str(err.value)
+    shutil.copytree(copy_of_data, user_data_dir())
+    assert find_data_dir() == user_data_dir().resolve()
+    assert find_data_dir(copy_of_data) == copy_of_data.resolve()
+
+
+def test_the_library_does_not_look_beside_the_repository(monkeypatch, tmp_path):
+    """With neither --data nor $PPL_IGE_DATA and an empty user directory, the data are not found,
+    although the test session's data folder exists (the library never guesses a path)."""
+    monkeypatch.delenv("PPL_IGE_DATA", raising=False)
+    monkeypatch.setenv("XDG_DATA_HOME", str(tmp_path))
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(DataNotFound):
+        load_exp1()
 
 
 def test_reference_predictions_by_model_name():

@@ -2,9 +2,9 @@
 (models/btom/against_people.py), checked against the authors' release and the published numbers
 of Baker, Jara-Ettinger, Saxe & Tenenbaum (2017), Nature Human Behaviour 1:0064.
 
-The release (clbaker/BToM, data files only) is read from ``$PPL_IGE_BTOM_RELEASE`` (default
-``../shared/data/btom-release`` beside the repository), the project's JSON data from
-``$PPL_IGE_DATA`` (default ``../shared/data/btom``); tests needing a missing folder are skipped.
+The release (clbaker/BToM, data files only) is read from ``$PPL_IGE_BTOM_RELEASE``, the
+project's JSON data from ``$PPL_IGE_DATA`` (tests/conftest.py sets both); tests needing a
+missing folder are skipped.
 """
 
 import os
@@ -30,9 +30,8 @@ from models.btom.people import (
     write_people_csv,
 )
 
-SHARED = Path(__file__).resolve().parents[3].parent / "shared" / "data"  # beside the repository
-RELEASE = Path(os.environ.get("PPL_IGE_BTOM_RELEASE", SHARED / "btom-release"))
-DATA = Path(os.environ.get("PPL_IGE_DATA", SHARED / "btom"))
+RELEASE = Path(os.environ.get("PPL_IGE_BTOM_RELEASE", "/nonexistent"))
+DATA = Path(os.environ.get("PPL_IGE_DATA", "/nonexistent"))
 EXP1_MAT = RELEASE / "BeliefDesireInference" / "data" / "human_data.mat"
 EXP2_CSV = RELEASE / "WhatisWhere" / "Data" / "carts.csv"
 ROUNDING = 0.015

@@ -23,9 +23,8 @@ from ppl_ige.models.btom.release import (
     write_converted,
 )
 
-SHARED = Path(__file__).resolve().parents[3].parent / "shared" / "data"
-RELEASE_DIR = Path(os.environ.get("PPL_IGE_BTOM_RELEASE", SHARED / "btom-release"))
-REFERENCE_DIR = Path(os.environ.get("PPL_IGE_DATA", SHARED / "btom"))
+RELEASE_DIR = Path(os.environ.get("PPL_IGE_BTOM_RELEASE", "/nonexistent"))
+REFERENCE_DIR = Path(os.environ.get("PPL_IGE_BTOM_REFERENCE", "/nonexistent"))
 RTOL, ATOL = 1e-9, 1e-12
 
 needs_release = pytest.mark.skipif(
@@ -33,7 +32,7 @@ needs_release = pytest.mark.skipif(
     reason=f"the BToM release (clbaker/BToM data files) is not at {RELEASE_DIR}; set $PPL_IGE_BTOM_RELEASE")
 needs_reference = pytest.mark.skipif(
     not (REFERENCE_DIR / EXP1_FILES[0]).is_file(),
-    reason=f"the project's BToM JSON files are not at {REFERENCE_DIR}; set $PPL_IGE_DATA")
+    reason=f"the project's BToM JSON files are not at {REFERENCE_DIR}; set $PPL_IGE_BTOM_REFERENCE")
 
 
 def _assert_same(got, want, where="") -> float:
@@ -86,7 +85,7 @@ def test_exp1_conversion_equals_the_projects_json(exp1, name):
 @needs_reference
 def test_exp2_reference_conversion_equals_the_projects_json():
     converted = convert_exp2(RELEASE_DIR)
-    assert list(converted) == [EXP2_FILES[1]]
+    assert list(converted) == list(EXP2_FILES)
     assert _assert_same(converted[EXP2_FILES[1]], _reference(EXP2_FILES[1]), EXP2_FILES[1]) <= ATOL
 
 
@@ -94,7 +93,6 @@ def test_exp2_reference_conversion_equals_the_projects_json():
 @needs_reference
 def test_written_files_load_as_the_reference_does(exp1, tmp_path):
     dest = write_converted({**exp1, **convert_exp2(RELEASE_DIR)}, tmp_path / "btom")
-    shutil.copy(REFERENCE_DIR / EXP2_FILES[0], dest / EXP2_FILES[0])
     ours, theirs = load_exp1(dest), load_exp1(REFERENCE_DIR)
     for field in ("stimuli", "percepts", "reference"):
         _assert_same(getattr(ours, field), getattr(theirs, field), field)
