@@ -159,7 +159,7 @@ def bootstrap_summaries(people: People, quantity: str, scenarios: Sequence[int],
 
 
 def correlation_with_people(model, people: People, quantity: str, scenarios: Sequence[int] | None = None, *,
-                            n_boot: int = 1000, seed: int = 0) -> dict:
+                            n_boot: int = 1000, seed: int = 0, summaries=None) -> dict:
     """Pearson r between a model and people's mean ratings (Baker et al. 2017), with a bootstrap
     interval over subjects.
 
@@ -170,25 +170,28 @@ def correlation_with_people(model, people: People, quantity: str, scenarios: Seq
     :param scenarios: the scenario numbers compared (default :func:`analysed_scenarios`).
     :param n_boot: bootstrap resamples of the subjects.
     :param seed: seed of the numpy Generator.
+    :param summaries: :func:`bootstrap_summaries` of these people, quantity, scenarios, n_boot and
+        seed, computed once by a caller comparing several models (None: computed here).
     :returns: ``{"r", "ci": (lo, hi), "n"}``: r over the len(scenarios) x options values, the
         95% percentile interval of the resampled r, and the number of values compared.
     """
     chosen = _scenarios(people, scenarios)
     predicted = _model_rows(model, people, chosen).ravel()
-    point, boot = bootstrap_summaries(people, quantity, chosen, n_boot, seed)
+    point, boot = summaries or bootstrap_summaries(people, quantity, chosen, n_boot, seed)
     r = float(_pearson_rows(point.ravel(), predicted))
     rs = _pearson_rows(boot.reshape(n_boot, -1), predicted)
     return {"r": r, "ci": _interval(rs), "n": int(predicted.size)}
 
 
 def best_beta(predictions_by_beta: Mapping, people: People, quantity: str,
-              scenarios: Sequence[int] | None = None, *, n_boot: int = 1000, seed: int = 0) -> dict:
+              scenarios: Sequence[int] | None = None, *, n_boot: int = 1000, seed: int = 0,
+              summaries=None) -> dict:
     """The beta whose predictions correlate best with people (Baker et al. 2017 fitted beta so),
     with a bootstrap interval over subjects of that argmax.
 
     :param predictions_by_beta: beta -> the model's predictions at that beta, each as ``model``
         of :func:`correlation_with_people`.
-    :param people, quantity, scenarios, n_boot, seed: as for :func:`correlation_with_people`.
+    :param people, quantity, scenarios, n_boot, seed, summaries: as for :func:`correlation_with_people`.
     :returns: ``{"beta", "r", "ci": (lo, hi), "r_by_beta": {beta: r}}``: the best beta and its
         r, the 95% percentile interval of the best beta over the resamples (each resample
         recomputes every beta's r with the same subjects). Where the predictions do not depend
@@ -200,7 +203,7 @@ def best_beta(predictions_by_beta: Mapping, people: People, quantity: str,
     chosen = _scenarios(people, scenarios)
     betas = [float(b) for b in predictions_by_beta]
     predicted = np.stack([_model_rows(p, people, chosen).ravel() for p in predictions_by_beta.values()])
-    point, boot = bootstrap_summaries(people, quantity, chosen, n_boot, seed)
+    point, boot = summaries or bootstrap_summaries(people, quantity, chosen, n_boot, seed)
     r = np.array([_pearson_rows(point.ravel(), p) for p in predicted])
     if np.ptp(predicted, axis=0).max() <= BETA_FREE_TOLERANCE:
         return {"beta": None, "r": float(r[0]), "ci": None, "r_by_beta": dict(zip(betas, r.tolist()))}

@@ -198,15 +198,17 @@ def compare_with_people(experiment: int, people: People, data, *, beta: float | 
         reported = next(b for b in by_beta if abs(b - at) <= 1e-12)
         stats[model], predictions[model], chosen_betas[model] = {}, {}, reported
         for q in quantities:
-            r = correlation_with_people(by_beta[reported][q], people, q, scenarios, n_boot=n_boot, seed=seed)
-            fit = best_beta({b: by_beta[b][q] for b in grid}, people, q, scenarios, n_boot=n_boot, seed=seed)
+            once = {"n_boot": n_boot, "seed": seed, "summaries": (means[q], boots[q])}
+            r = correlation_with_people(by_beta[reported][q], people, q, scenarios, **once)
+            fit = best_beta({b: by_beta[b][q] for b in grid}, people, q, scenarios, **once)
             stats[model][q] = {"r": r["r"], "ci": r["ci"], "best_beta": fit["beta"],
                                "best_beta_ci": fit["ci"], "r_by_beta": fit["r_by_beta"]}
             predictions[model][q] = by_beta[reported][q][rows]
     if motion_heuristic is not None:
         stats[REFERENCE_ROW], predictions[REFERENCE_ROW], chosen_betas[REFERENCE_ROW] = {}, {}, None
         for q in quantities:
-            r = correlation_with_people(motion_heuristic[q], people, q, scenarios, n_boot=n_boot, seed=seed)
+            r = correlation_with_people(motion_heuristic[q], people, q, scenarios, n_boot=n_boot, seed=seed,
+                                        summaries=(means[q], boots[q]))
             stats[REFERENCE_ROW][q] = {"r": r["r"], "ci": r["ci"], "best_beta": None, "best_beta_ci": None,
                                        "r_by_beta": None}
             predictions[REFERENCE_ROW][q] = np.asarray(motion_heuristic[q], dtype=float)[rows]
