@@ -22,7 +22,7 @@ import json
 import math
 import sys
 
-FAMILIES = ("reaching", "parking", "btom", "grid_games", "coordination", "manipulation")
+FAMILIES = ("reaching", "parking", "btom", "grid_games", "coordination", "manipulation", "batch")
 """The model families whose ``ppl_ige.models.<family>.command`` modules register a command."""
 
 

@@ -107,6 +107,18 @@ def reach_record(scene, hand_start, probs, target, timing) -> dict:
     }
 
 
+def check_reach_distance(scene, observed, option: str = "--observations") -> None:
+    """Refuse observed hand positions farther than :data:`MAX_REACH_M` from the hand's start
+    (a file in millimetres, or in another frame), as a :class:`CliError` naming ``option``."""
+    import numpy as np
+
+    seen = observed[np.isfinite(observed).all(-1)]
+    far = np.abs(seen - scene.hand_start()).max()
+    if far > MAX_REACH_M:
+        raise CliError(f"{option}: a hand position {far:.3g} m from the hand's start; the file "
+                       "must hold metres in the scene's frame (millimetres, or another frame?)")
+
+
 def run(args) -> int:
     import os
 
@@ -139,11 +151,7 @@ def run(args) -> int:
     if observed is not None and tuple(scene.sites) != ("hand",):
         raise CliError(f"--observations holds the hand's x,y,z; this scene tracks {list(scene.sites)}")
     if observed is not None:
-        seen = observed[np.isfinite(observed).all(-1)]
-        far = np.abs(seen - scene.hand_start()).max()
-        if far > MAX_REACH_M:
-            raise CliError(f"--observations: a hand position {far:.3g} m from the hand's start; the file "
-                           "must hold metres in the scene's frame (millimetres, or another frame?)")
+        check_reach_distance(scene, observed)
 
     try:
         _ = scene.body, scene.sensor      # build the MuJoCo model and the kinematics before timing the plans

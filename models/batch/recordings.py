@@ -1,0 +1,105 @@
+"""Scoring recordings on a worker: the scene rebuilt from its description, the plans shared.
+
+A scene crosses process boundaries as its JSON dict (``to_dict``; a MuJoCo model holds
+thread-local state that does not pickle), rebuilt once per worker process
+(:func:`scene_from_description`). Its plans are one :class:`~ppl_ige.parallel.Shared`
+value per run (:func:`plan_store`): the ``ige.handlers.cache`` store holding the plans to
+every goal and the EKF's observation-independent precomputation, keyed by the same
+fingerprints, so :func:`score_recording` under ``cache(store=...)`` finds them (hits, never
+misses) on any worker. Each recording is read on the worker (the files must be readable at
+the same path there: a shared file system on a cluster).
+"""
+
+from __future__ import annotations
+
+import functools
+import importlib
+import json
+
+import numpy as np
+
+__all__ = ["SCENE_CLASSES", "scene_description", "scene_from_description", "plan_store", "score_recording",
+           "observation_columns"]
+
+SCENE_CLASSES = {
+    "reach": "ppl_ige.models.reaching.scene:ReachingScene",
+    "reach-mjcf": "ppl_ige.models.reaching.mjcf_scene:MjcfScene",
+    "park": "ppl_ige.models.parking.scene:ParkingScene",
+}
+"""The scene classes a batch scores, by the name that describes them."""
+
+def scene_description(kind: str, scene) -> tuple[str, str]:
+    """``(kind, JSON text)``: what rebuilds ``scene`` in another process."""
+    if kind not in SCENE_CLASSES:
+        raise ValueError(f"unknown scene kind {kind!r}; known: {sorted(SCENE_CLASSES)}")
+    return kind, json.dumps(scene.to_dict(), sort_keys=True)
+
+
+@functools.lru_cache(maxsize=8)
+def scene_from_description(description: tuple[str, str]):
+    """The scene of :func:`scene_description` with its body and sensor built, once per process
+    for the last 8 scenes asked for (a worker scores many recordings of one scene)."""
+    kind, text = description
+    module, name = SCENE_CLASSES[kind].split(":")
+    scene = getattr(importlib.import_module(module), name).from_dict(json.loads(text))
+    _ = scene.body, scene.sensor
+    return scene
+
+
+def observation_columns(scene) -> tuple[str, ...]:
+    """The header of a recording: ``x,y,z`` for one tracked site (as ``reach --observations``),
+    ``<site>_x,<site>_y,<site>_z`` for each of several (the car's ``centre`` and ``front``)."""
+    sites = tuple(scene.sensor.sites)
+    if len(sites) == 1:
+        return ("x", "y", "z")
+    return tuple(f"{s}_{a}" for s in sites for a in "xyz")
+
+
+def plan_store(description: tuple[str, str]) -> dict:
+    """The cache store of a scene's plans to every goal and their EKF precomputation.
+
+    The precomputation (the filter's gains and predicted covariances, independent of what is
+    observed) is made by scoring one frame at the start pose; every recording of the scene
+    then reuses it.
+
+    :returns: a dict for ``ige.handlers.cache(store=...)``.
+    """
+    import torch
+
+    import ppl_ige as ige
+    from ppl_ige.goals import enumerated_posterior, plan_all_goals
+
+    scene = scene_from_description(description)
+    with ige.handlers.cache() as c:
+        plans = plan_all_goals(scene)
+        start = scene.sensor.observe(torch.as_tensor(np.asarray(plans.states)[0, :1]))      # (1, m)
+        enumerated_posterior(scene, start.numpy().astype(np.float64))
+    return c.store
+
+
+def score_recording(description: tuple[str, str], path: str, plans: dict, *, seed: int,
+                    method: str = "enumerate", particles: int = 20000) -> dict:
+    """``P(goal | frames 0..t)`` of one recorded CSV.
+
+    :param description: the scene (:func:`scene_description`).
+    :param path: the recording: a header of :func:`observation_columns`, one row per frame.
+    :param plans: the run's :func:`plan_store` (this process's copy; the EKF's entries a
+        method adds are kept for the next recording).
+    :param seed: the item's seed (importance sampling and SMC).
+    :returns: ``{"probs": (n, K) float64, "frames_seen": int, "cache": the cache's counts by
+        type}`` (a plan computed here, not read from ``plans``, shows as a miss).
+    :raises ppl_ige.models.cli.CliError: a file that cannot be read as a recording of the scene.
+    """
+    import ppl_ige as ige
+
+    from ..common.goal_command import posterior_by_method, read_frames_csv
+    from ..reaching.command import check_reach_distance
+
+    scene = scene_from_description(description)
+    observed = read_frames_csv(path, observation_columns(scene), scene.frames, option="recording")
+    if description[0] == "reach":
+        check_reach_distance(scene, observed, "recording")
+    with ige.handlers.cache(store=plans) as c:
+        probs = posterior_by_method(scene, observed, method, particles, seed).numpy().astype(np.float64)
+    return {"probs": probs / probs.sum(-1, keepdims=True),
+            "frames_seen": int(np.isfinite(observed).all(-1).sum()), "cache": c.counts}

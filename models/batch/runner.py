@@ -1,0 +1,135 @@
+"""What ``ppl-ige batch`` and ``ppl-ige sweep`` share: the cluster options, the results file
+written as items finish, ``--resume``, and the summary.
+
+A command builds its items (argument tuples of a module-level work function, with
+:class:`ppl_ige.parallel.Shared` plans), their keys, and a function turning an item's
+:class:`~ppl_ige.parallel.ItemResult` into rows; :func:`run_items` does the rest.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+from ..cli import CliError, integer_at_least
+
+__all__ = ["add_run_options", "Table", "run_items"]
+
+
+def add_run_options(p, out_help: str) -> None:
+    """``--out``, ``--resume``, ``--overwrite``, ``--scheduler`` and ``--workers``."""
+    p.add_argument("--out", metavar="FILE.csv", required=True, help=out_help)
+    p.add_argument("--resume", action="store_true",
+                   help="continue --out: skip the items already in it (the options must be the same)")
+    p.add_argument("--overwrite", action="store_true", help="replace an existing --out")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="a running Dask scheduler, e.g. tcp://10.0.0.5:8786 (default "
+                        "$DASK_SCHEDULER_ADDRESS, else an embedded local cluster)")
+    p.add_argument("--workers", type=integer_at_least(0), metavar="N",
+                   help="worker processes of the embedded cluster (default one per core; 0: run in this "
+                        "process, without Dask)")
+    p.add_argument("--chunk", type=integer_at_least(1), default=1, metavar="N",
+                   help="items per Dask task (default 1); Dask costs milliseconds a task, so short "
+                        "items run faster in chunks of tens")
+
+
+@dataclass
+class Table:
+    """A results file: where, its columns and key column, and ``rows(result) -> [dict]``."""
+
+    path: str
+    columns: Sequence[str]
+    key: str
+    rows: Callable
+
+
+def _open(table: Table, run: dict, args, keep=None):
+    from ppl_ige.parallel import ResultTable
+
+    try:
+        return ResultTable(table.path, table.columns, table.key, run=run, resume=args.resume,
+                           overwrite=args.overwrite, keep=keep)
+    except ValueError as e:
+        raise CliError(str(e)) from None
+    except OSError as e:
+        raise CliError(f"cannot write {table.path}: {e}") from None
+
+
+def _client(args):
+    from ppl_ige.parallel import connect
+
+    if args.workers == 0:
+        if args.scheduler:
+            raise CliError("--workers 0 runs in this process; it excludes --scheduler")
+        return None
+    return connect(args.scheduler, args.workers)
+
+
+def run_items(args, command: str, work: Callable, items: Sequence, keys: Sequence[str], table: Table, *,
+              run: dict, long: Table | None = None, kwargs: dict | None = None, desc: str = "items") -> dict:
+    """Run the items not yet in ``table`` (all of them without ``--resume``), writing each
+    one's rows as it finishes (``long``'s first: a crash between the two leaves no summary row
+    without its long rows).
+
+    :param run: the options that determine the results (checked by ``--resume``).
+    :returns: the summary: command, out, items, skipped, ran, ok, errors, the first errors,
+        the cluster (scheduler, workers), wall_s and s_per_item.
+    """
+    from contextlib import ExitStack
+
+    from ppl_ige.parallel import describe, map_items
+
+    run = {"command": command, **run}
+    main = _open(table, run, args)
+    side = _open(long, run, args, keep=main.done) if long is not None else None
+    todo = [(it, k) for it, k in zip(items, keys) if k not in main.done]
+    errors = []
+
+    def write(result):
+        if result.error is not None:
+            errors.append({"key": result.key, "error": result.error})
+        if side is not None:
+            side.write_many(long.rows(result))
+        main.write_many(table.rows(result))
+
+    t0 = time.perf_counter()
+    with ExitStack() as stack:
+        stack.callback(main.close)
+        if side is not None:
+            stack.callback(side.close)
+        cluster = _client(args)
+        try:
+            client = stack.enter_context(cluster) if cluster is not None else None
+        except (ConnectionError, ValueError) as e:
+            raise CliError(str(e).replace("workers applies", "--workers applies")) from None
+        where = describe(client)
+        map_items(work, [it for it, _ in todo], keys=[k for _, k in todo], seed=args.seed, client=client,
+                  kwargs=kwargs, on_result=write, progress=None, desc=desc, chunk=args.chunk)
+    wall = time.perf_counter() - t0
+    summary = {"command": command, "out": str(table.path)}
+    if long is not None:
+        summary["per_frame"] = str(long.path)
+    return {**summary, "items": len(items), "skipped": len(items) - len(todo), "ran": len(todo),
+            "ok": len(todo) - len(errors), "errors": len(errors), "first_errors": errors[:5],
+            "scheduler": where["scheduler"], "workers": where["workers"], "wall_s": wall,
+            "s_per_item": wall / len(todo) if todo else None}
+
+
+def print_summary(summary: dict, as_json: bool) -> int:
+    """Print the summary (one JSON object with ``--json``); exit status 1 if an item failed."""
+    from ..cli import print_json
+
+    if as_json:
+        print_json(summary)
+    else:
+        where = (f"{summary['workers']} workers at {summary['scheduler']}" if summary["scheduler"]
+                 else "this process")
+        print(f"{summary['command']}: {summary['ran']} items run ({summary['skipped']} already in "
+              f"{summary['out']}), {summary['ok']} ok, {summary['errors']} failed; {summary['wall_s']:.1f} s "
+              f"on {where}")
+        for e in summary["first_errors"]:
+            print(f"  {e['key']}: {e['error']}")
+        if summary["errors"] > len(summary["first_errors"]):
+            print(f"  ... and {summary['errors'] - len(summary['first_errors'])} more (the error column)")
+    return 1 if summary["errors"] else 0
