@@ -19,6 +19,7 @@ Examples::
 from __future__ import annotations
 
 from ..cli import CliError, finite_at_least, integer_at_least
+from ..grid_games.constants import BETA, NORM_WEIGHT
 from .runner import Table, add_run_options, print_summary, run_items
 
 __all__ = ["register_sweeps"]
@@ -62,10 +63,10 @@ def register_sweeps(subparsers, add_command) -> None:
     p.add_argument("--rounds", type=integer_at_least(1), default=30, help="rounds per match (default 30)")
     p.add_argument("--lesion", choices=["only-cooperate", "only-compete"], default=None,
                    help="fix both players' intention (the paper's lesioned models)")
-    p.add_argument("--beta", type=finite_at_least(0), default=4.0,
-                   help="inverse temperature of the Boltzmann policies (default 4)")
-    p.add_argument("--norm-bonus", type=finite_at_least(0), default=0.0,
-                   help="weight of the norm bonus (counts of past joint actions added to the joint Q)")
+    p.add_argument("--beta", type=finite_at_least(0), default=BETA,
+                   help=f"inverse temperature of the Boltzmann policies (default {BETA:g})")
+    p.add_argument("--norm-bonus", type=finite_at_least(0), default=NORM_WEIGHT,
+                   help=f"weight of the norm bonus (default {NORM_WEIGHT:g}; 0: no norms)")
     add_run_options(p, "the results: one row per (game, seed)")
     p.set_defaults(func=run_grid_games)
 

@@ -2,8 +2,10 @@
 
 Two reaching arms on opposite sides of a table with two objects, both nearer object 0 (the
 conflict of the report's Fig. 8a). Each plans with iLQG, infers the other's object online
-from its hand (the reaching model, by enumeration) and, when both head for the same object,
-the arm with the smaller cost advantage replans toward the other one (receding horizon).
+from its hand (the reaching model, by enumeration), tracks the other's state from the same
+hand with the EKF (never seeing its joints) and, when both head for the same object, the arm
+with the smaller cost advantage (the other's from its estimated state) replans toward the
+other one (receding horizon).
 """
 
 from __future__ import annotations
@@ -39,6 +41,9 @@ def _summary(scene, run):
         b = run.beliefs[f]
         lines.append(f"  frame {f:3d}: {run.intentions[f].tolist()}   P(object 0) = "
                      f"{b[0, 0]:.2f}, {b[1, 0]:.2f}")
+    e = 1000 * run.estimate_errors
+    lines.append(f"estimated hand of the other, error (mm): arm 0's view mean {e[0].mean():.1f} max "
+                 f"{e[0].max():.1f}, arm 1's view mean {e[1].mean():.1f} max {e[1].max():.1f}")
     lines.append(f"final targets: arm 0 -> {run.final_targets[0]}, arm 1 -> {run.final_targets[1]}")
     return "\n".join(lines)
 

@@ -11,7 +11,8 @@ ARM_COLOURS = ("tab:blue", "tab:green")
 
 
 def plot_run(scene, run, path=None):
-    """Left: the table from above, both objects, both hands' paths (world frame), switches marked.
+    """Left: the table from above, both objects, both hands' paths (world frame), switches
+    marked, and (thin dashed) each hand as the other arm estimates it from what it sees.
     Right: each arm's belief that the other reaches object 0, the object each arm reaches for,
     and the replanning frames."""
     import matplotlib.pyplot as plt
@@ -24,6 +25,9 @@ def plot_run(scene, run, path=None):
         shoulder = scene.to_world(i, scene.body.site_positions(scene.start, "shoulder")[0])
         h = run.hands[i]
         a.plot(h[:, 0], h[:, 1], color=ARM_COLOURS[i], lw=2, label=f"arm {i} hand")
+        e = run.estimated_hands[1 - i]
+        a.plot(e[:, 0], e[:, 1], color=ARM_COLOURS[i], lw=0.8, ls="--",
+               label=f"arm {i} hand, as arm {1 - i} estimates it")
         a.scatter(*shoulder[:2], marker="s", s=80, color=ARM_COLOURS[i], zorder=3)
         a.annotate(f"arm {i}", shoulder[:2], textcoords="offset points", xytext=(6, 6), color=ARM_COLOURS[i])
         for e in run.events:

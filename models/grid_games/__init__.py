@@ -15,7 +15,10 @@ The modules, one concept each:
   ``ByIntention`` planner, ``intention_log_odds``, the lesions);
 * :mod:`.policies`: the policy tables a caller builds once per game (``PolicyTables``) and
   virtual bargaining's ``weight_posterior``;
-* :mod:`.play`: repeated play (``Round``, ``Match``, ``play_round``, ``play_match``);
+* :mod:`.repeated`: repeated play as one generative model, intention chains over rounds
+  (``Reciprocity``, ``filter_match``, ``repeated_play_model``);
+* :mod:`.play`: repeated play sampled from it (``Round``, ``Match``, ``play_round``,
+  ``play_match``) and an observer's judgments (``observe_match``);
 * :mod:`.command`: ``ppl-ige grid-game``.
 
 There is no process-wide state: plans and tables live in the stores and
@@ -27,7 +30,8 @@ from ppl_ige.models.common.lazy import lazy_exports
 __all__ = [
     "MAPS", "GAME_KINDS", "LESIONS", "make_game", "ByIntention", "planners", "intention_model",
     "intention_log_odds", "lesioned_prior", "weight_posterior", "nearest_weight", "Round", "Match",
-    "play_match", "play_round", "PolicyTables", "W_GRID",
+    "play_match", "play_round", "observe_match", "PolicyTables", "W_GRID", "Reciprocity", "RoundPolicies",
+    "filter_match", "repeated_play_model",
 ]
 
 __getattr__, __dir__ = lazy_exports(__name__, {
@@ -48,4 +52,9 @@ __getattr__, __dir__ = lazy_exports(__name__, {
     "Match": ".play",
     "play_match": ".play",
     "play_round": ".play",
+    "observe_match": ".play",
+    "Reciprocity": ".repeated",
+    "RoundPolicies": ".repeated",
+    "filter_match": ".repeated",
+    "repeated_play_model": ".repeated",
 })

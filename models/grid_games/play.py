@@ -1,16 +1,21 @@
 """Repeated play of a grid game between two model players (Kleiman-Weiner et al. 2016).
 
-Each round every player acts on its intention (the joint plan's marginal, or level-k) and
-infers the other's intention move by move (the direct Bayes update of
-:func:`~.intention.intention_model`). Between rounds:
+Play samples the generative model of :mod:`.repeated`, and the players' beliefs are that
+model's filter:
 
-* reciprocity: a player cooperates in the next round when its posterior that the other
-  cooperates is >= 0.5; its belief is carried across rounds (the posterior of one round is
-  the prior of the next); the opening intention is drawn from the prior;
-* virtual bargaining: the group weight ``w`` is re-inferred from the joint moves so far
-  (:func:`~.policies.weight_posterior`) and the next joint plan uses the grid weight
-  nearest the posterior mean;
-* the norm bonus (optional): counts of earlier joint actions added to the joint Q.
+* each round every player acts on its intention (the group plan's marginal, or level-K);
+* each infers the other's intention move by move (:func:`~.repeated.filter_match`: the
+  round's prior times the moves' likelihood);
+* between rounds a player's next intention is drawn from the chain's transition,
+  reciprocity with a lapse (:class:`~.repeated.Reciprocity`), and every belief's next prior
+  is the same transition under the posterior, so an intention can change and mutual
+  competition can end;
+* virtual bargaining re-infers the group weight ``w`` from the joint moves of the rounds so
+  far, each weighted by the posterior that both cooperated in it
+  (:func:`~.policies.weight_posterior`); the next joint plan uses the grid weight nearest
+  the posterior mean;
+* the norm bonus (optional): counts of earlier joint actions, weighted the same way, added
+  to the joint Q.
 """
 
 from __future__ import annotations
@@ -21,11 +26,13 @@ import numpy as np
 
 from ppl_ige.planning.markov_game import ACTIONS, N_ACTIONS, N_JOINT, MarkovGame
 
-from .intention import intention_log_odds, lesioned_prior
+from .constants import BETA, LEVEL_K, NORM_WEIGHT, PRIOR_COOPERATIVE
+from .intention import lesioned_prior
 from .maps import make_game
 from .policies import W_GRID, PolicyTables, nearest_weight, weight_posterior
+from .repeated import Reciprocity, RoundPolicies, filter_match, posterior_cooperative, round_log_likelihoods
 
-__all__ = ["Round", "Match", "play_match", "play_round"]
+__all__ = ["Round", "Match", "play_match", "play_round", "observe_match"]
 
 
 @dataclass
@@ -40,7 +47,8 @@ class Round:
     :param p_trace: (T, 2) the same after each move.
     :param intentions: (2,) 1 = cooperated, 0 = competed.
     :param w: the group weight the round was planned with.
-    :param log_odds: (2,) the posterior log odds at the end (carried to the next round).
+    :param prior: (2,) P(player j cooperates) under the model before the round's first move
+        (blue, yellow).
     """
 
     states: np.ndarray
@@ -51,7 +59,7 @@ class Round:
     p_trace: np.ndarray
     intentions: np.ndarray
     w: float
-    log_odds: np.ndarray
+    prior: np.ndarray
 
     @property
     def joint_success(self) -> bool:
@@ -62,9 +70,11 @@ class Round:
         """The round as plain JSON values (the ``ppl-ige grid-game --json`` rows).
 
         :returns: a dict of ``joint_success``, ``scores``, ``moves`` (action names),
-            ``p_cooperative``, ``intentions`` ("cooperate" / "compete") and ``w``.
+            ``states`` (the joint state before each move: a contest's winner is not in the
+            moves), ``p_cooperative``, ``intentions`` ("cooperate" / "compete") and ``w``.
         """
         return {
+            "states": [int(x) for x in self.states],
             "joint_success": self.joint_success,
             "scores": [float(x) for x in self.scores],
             "moves": [[ACTIONS[a] for a in pair] for pair in self.moves.tolist()],
@@ -97,12 +107,6 @@ class Match:
         return {"game": self.game, "lesion": self.lesion, "rounds": [r.to_json() for r in self.rounds]}
 
 
-def _probability(log_odds):
-    """The logistic function: probabilities of log odds (``inf`` -> 1, ``-inf`` -> 0)."""
-    with np.errstate(over="ignore"):
-        return 1.0 / (1.0 + np.exp(-np.asarray(log_odds, dtype=float)))
-
-
 def _match_tables(name: str, beta: float, k: int, tables: PolicyTables | None) -> PolicyTables:
     """The caller's ``tables`` checked against the match's settings, or new ones."""
     if tables is None:
@@ -113,33 +117,39 @@ def _match_tables(name: str, beta: float, k: int, tables: PolicyTables | None) -
     return tables
 
 
-def play_match(name: str, rounds: int = 30, seed: int = 0, lesion: str | None = None, beta: float = 4.0,
-               prior: float = 0.5, k: int = 1, norm_weight: float = 0.0, bargain: bool = True, *,
-               tables: PolicyTables | None = None) -> Match:
-    """Repeated play of game ``name`` between two model players.
+def play_match(name: str, rounds: int = 30, seed: int = 0, lesion: str | None = None, beta: float = BETA,
+               prior: float = PRIOR_COOPERATIVE, k: int = LEVEL_K, norm_weight: float = NORM_WEIGHT,
+               bargain: bool = True, *,
+               rule: Reciprocity | None = None, tables: PolicyTables | None = None) -> Match:
+    """Repeated play of game ``name`` between two model players, sampled from the model of
+    :mod:`.repeated`.
 
-    Each round: every player acts on its intention (joint-plan marginal, or level-k); each
-    infers the other's intention move by move (the direct Bayes update of
-    :func:`~.intention.intention_model`, which the tests hold equal to ``enumerate`` on the
-    program); the round ends when a goal is entered or after ``game.max_moves`` moves. Then
-    reciprocity sets the next intentions, virtual bargaining re-infers ``w`` (unless
-    ``bargain`` is False) and the norm counts grow (when ``norm_weight`` > 0).
+    Each round: every player acts on its intention (joint-plan marginal, or level-K) and
+    infers the other's move by move; the round ends when a goal is entered or after
+    ``game.max_moves`` moves. Then each player's next intention is drawn from the chain's
+    transition (``rule``) given its own intention and its belief about the other, virtual
+    bargaining re-infers ``w`` (unless ``bargain`` is False) from the rounds weighted by the
+    posterior that both cooperated, and the norm counts grow (when ``norm_weight`` > 0) by
+    the same weights.
 
     :param name: the game, "A" to "D".
     :param rounds: rounds to play, >= 1.
-    :param seed: seeds the opening intentions and every move.
+    :param seed: seeds the intentions and every move.
     :param lesion: None, "only-cooperate" or "only-compete" (fixes both players' intention).
     :param beta: the inverse temperature of every policy, >= 0.
     :param prior: the opening P(cooperative) of the full model.
     :param k: the competitors' level.
-    :param norm_weight: eta, the norm bonus (0: none).
+    :param norm_weight: eta, the norm bonus (0: none; the default is :data:`.constants.NORM_WEIGHT`).
     :param bargain: re-infer ``w`` between rounds (else w = 0.5 throughout).
+    :param rule: the intention chain's :class:`~.repeated.Reciprocity` (default ``Reciprocity()``,
+        the constants of :mod:`.constants`).
     :param tables: the game's :class:`PolicyTables` at ``beta`` and ``k``, built once by the
         caller to share between matches (default: new ones for this match).
     :returns: the :class:`Match`.
     :raises ValueError: for an unknown lesion, bad settings, or ``tables`` of other settings.
     """
     start_prior = lesioned_prior(prior, lesion)
+    rule = Reciprocity() if rule is None else rule
     if rounds < 1:
         raise ValueError(f"play_match: rounds must be >= 1, got {rounds}")
     if not beta >= 0:
@@ -149,36 +159,42 @@ def play_match(name: str, rounds: int = 30, seed: int = 0, lesion: str | None = 
     tables = _match_tables(name, beta, k, tables)
     game = tables.game
     rng = np.random.default_rng(seed)
-    with np.errstate(divide="ignore"):
-        log_odds = np.full(2, np.log(start_prior) - np.log1p(-start_prior))
+    fixed = lesion is not None
+    belief_prior = np.full(2, start_prior)
     intentions = (rng.random(2) < start_prior).astype(int)
-    history = []
+    history, both = [], []
     norm_counts = np.zeros((game.n_states, N_JOINT)) if norm_weight else None
     match = Match(game=name, lesion=lesion)
     for _ in range(rounds):
-        w = nearest_weight(np.dot(weight_posterior(tables, history), W_GRID.numpy())) if bargain else 0.5
-        coop = tables.cooperate(w, norm_counts, norm_weight)
-        rnd = play_round(game, rng, coop, tables.compete, intentions, log_odds, w=w)
+        w = 0.5
+        if bargain:
+            w = nearest_weight(np.dot(weight_posterior(tables, history, both), W_GRID.numpy()))
+        policies = RoundPolicies(tables.cooperate(w, norm_counts, norm_weight), tables.compete)
+        rnd = play_round(game, rng, policies.cooperate, policies.compete, intentions, belief_prior, w=w)
         match.rounds.append(rnd)
-        log_odds = rnd.log_odds
+        end = rnd.p_cooperative[::-1]                      # P(player j cooperated), j = blue, yellow
         history.append((rnd.states, rnd.moves))
+        both.append(float(end.prod()))
         if norm_counts is not None:
-            np.add.at(norm_counts, (rnd.states, game.joint_index(rnd.moves[:, 0], rnd.moves[:, 1])), 1.0)
-        intentions = (rnd.p_cooperative >= 0.5).astype(int)
+            joint = game.joint_index(rnd.moves[:, 0], rnd.moves[:, 1])
+            np.add.at(norm_counts, (rnd.states, joint), both[-1])
+        if not fixed:
+            belief_prior = rule.next_cooperative(end, end[::-1])
+            intentions = (rng.random(2) < rule.next_cooperative(intentions, end[::-1])).astype(int)
     return match
 
 
 def play_round(game: MarkovGame, rng: np.random.Generator, coop: np.ndarray, comp: np.ndarray, intentions,
-               log_odds, *, w: float = 0.5) -> Round:
+               prior=(0.5, 0.5), *, w: float = 0.5) -> Round:
     """One round: each player acts on its cooperative or competitive policy, and each infers
-    the other's intention after every move (:func:`~.intention.intention_log_odds`).
+    the other's intention after every move (the round's step of :func:`~.repeated.filter_match`).
 
     :param game: the Markov game.
     :param rng: the random generator (contests and moves).
     :param coop: (2, S, 5) each player's cooperative policy.
     :param comp: (2, S, 5) each player's competitive policy.
     :param intentions: (2,) 1 = player i acts on ``coop[i]``, 0 = on ``comp[i]``.
-    :param log_odds: (2,) the players' prior log odds that the other cooperates.
+    :param prior: (2,) P(player j cooperates) before the round (blue, yellow).
     :param w: the group weight ``coop`` was planned with (recorded on the round).
     :returns: the :class:`Round`.
     """
@@ -195,10 +211,45 @@ def play_round(game: MarkovGame, rng: np.random.Generator, coop: np.ndarray, com
         if s == game.terminal:
             break
     states, moves = np.array(states), np.array(moves)
-    # observer i watches player 1 - i
-    ratio = np.stack([intention_log_odds(coop[1 - i], comp[1 - i], states, moves[:, 1 - i])
-                      for i in (0, 1)], -1)
-    trace = _probability(log_odds[None, :] + ratio)
+    prior = np.broadcast_to(np.asarray(prior, dtype=float), (2,))
+    log_lik = round_log_likelihoods(RoundPolicies(coop, comp), states, moves)
+    trace = posterior_cooperative(prior[None, :], log_lik)
+    observers = trace[:, ::-1]                              # observer i's belief about the other
     return Round(states=states, moves=moves, scores=scores, entered=np.asarray(entered, dtype=bool),
-                 p_cooperative=trace[-1], p_trace=trace, intentions=np.array(intentions), w=w,
-                 log_odds=log_odds + ratio[-1])
+                 p_cooperative=observers[-1], p_trace=observers, intentions=np.array(intentions), w=w,
+                 prior=prior.copy())
+
+
+def observe_match(tables: PolicyTables, rounds, *, lesion: str | None = None,
+                  prior: float = PRIOR_COOPERATIVE, norm_weight: float = NORM_WEIGHT, bargain: bool = True,
+                  rule: Reciprocity | None = None):
+    """An observer's judgments of a played (or recorded) match, by the model the players use.
+
+    Round by round, as play does: the group weight from virtual bargaining over the earlier
+    rounds (each weighted by the posterior that both cooperated), the norm counts, the
+    round's policies, and the filter of :func:`~.repeated.filter_match` over the moves.
+
+    :param tables: the game's :class:`PolicyTables` (its beta and k are the model's).
+    :param rounds: R pairs ``(states (T,), moves (T, 2))``.
+    :param lesion, prior, norm_weight, bargain, rule: as for :func:`play_match`.
+    :returns: ``(result, ws)``: the :class:`~.repeated.FilterResult` (``traces[r][t, j]`` is
+        P(player j cooperates in round r | everything up to move t)) and the (R,) weights.
+    """
+    rule = Reciprocity() if rule is None else rule
+    game = tables.game
+    start = lesioned_prior(prior, lesion)
+    norm_counts = np.zeros((game.n_states, N_JOINT)) if norm_weight else None
+    rounds = [(np.asarray(s, dtype=int), np.asarray(m, dtype=int)) for s, m in rounds]
+    policies, ws, both = [], [], []
+    result = None
+    for r, (states, moves) in enumerate(rounds):
+        w = 0.5
+        if bargain:
+            w = nearest_weight(np.dot(weight_posterior(tables, rounds[:r], both), W_GRID.numpy()))
+        ws.append(w)
+        policies.append(RoundPolicies(tables.cooperate(w, norm_counts, norm_weight), tables.compete))
+        result = filter_match(rounds[: r + 1], policies, rule, start)
+        both.append(float(result.both_cooperated[-1]))
+        if norm_counts is not None:
+            np.add.at(norm_counts, (states, game.joint_index(moves[:, 0], moves[:, 1])), both[-1])
+    return result, np.array(ws)

@@ -7,8 +7,9 @@ group utility ``w U_b + (1 - w) U_y`` from the joint moves so far,
 
     P(w | moves) ∝ prod_t pi_G(a_t | s_t; w),
 
-on the 21 weights of ``W_GRID`` (uniform prior), and the next joint plan uses the grid
-weight nearest the posterior mean.
+on the 21 weights of ``W_GRID`` (uniform prior), each round weighted by the posterior that
+both players cooperated in it, and the next joint plan uses the grid weight nearest the
+posterior mean.
 
 A :class:`PolicyTables` is an object the caller builds once and passes on: nothing is
 cached behind the caller's back.
@@ -103,16 +104,26 @@ class PolicyTables:
         return self.log_joint_grid[:, states, joint].sum(-1)
 
 
-def weight_posterior(tables: PolicyTables, rounds) -> np.ndarray:
+def weight_posterior(tables: PolicyTables, rounds, weights=None) -> np.ndarray:
     """Virtual bargaining: P(w | joint moves) on ``W_GRID`` (uniform prior).
+
+    The joint plan explains a round's moves only if both players cooperated in it, so each
+    round's log likelihood counts with the posterior that they did:
+    ``log P(w | D) = sum_r q_r sum_t log pi_G(a_{r,t} | s_{r,t}; w) + const``.
 
     :param tables: the game's :class:`PolicyTables`.
     :param rounds: iterable of ``(states (T,), moves (T, 2))``; the likelihood of each joint
         move is the group agent's joint policy ``pi_G(a_b, a_y | s; w)``.
+    :param weights: (R,) q_r, P(both cooperated in round r) (default 1 for every round).
     :returns: (21,) the posterior.
     """
+    rounds = list(rounds)
+    weights = np.ones(len(rounds)) if weights is None else np.asarray(weights, dtype=float)
+    if len(weights) != len(rounds):
+        raise ValueError(f"weight_posterior: {len(rounds)} rounds but {len(weights)} weights")
     log_post = np.zeros(len(W_GRID))
-    for states, moves in rounds:
-        log_post = log_post + tables.weight_log_likelihood(states, moves)
+    for (states, moves), q in zip(rounds, weights):
+        if q > 0:
+            log_post = log_post + q * tables.weight_log_likelihood(states, moves)
     post = np.exp(log_post - log_post.max())
     return post / post.sum()

@@ -1,6 +1,7 @@
 """Distributions over behaviour: trajectory likelihoods (an EKF over a plan)."""
 
 from .filter import TrajectoryFilter
+from .filtered import filtered_states
 from .precompute import Precomputation, precomputation_key, precompute
 from .sensors import LinearSensor, MotionNoise, Sensor, as_observations
 from .trajectory import Frame, TrajectoryLikelihood
@@ -13,6 +14,7 @@ __all__ = [
     "TrajectoryFilter",
     "TrajectoryLikelihood",
     "as_observations",
+    "filtered_states",
     "Precomputation",
     "precompute",
     "precomputation_key",

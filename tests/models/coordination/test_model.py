@@ -5,6 +5,7 @@ import pytest
 
 from ppl_ige.models import coordination as cr
 from ppl_ige.models.cli import main as cli_main
+from ppl_ige.models.coordination import model as cm
 
 
 @pytest.fixture(scope="module")
@@ -69,7 +70,8 @@ def test_no_conflict_no_replan():
 
 def test_json_and_bad_input(conflict_run, capsys):
     j = conflict_run.to_json()
-    assert set(j) >= {"final_targets", "intentions", "replans"}
+    assert set(j) >= {"final_targets", "intentions", "replans", "final_hand_error_m", "estimate_hand_error_m"}
+    assert set(j["estimate_hand_error_m"]) == {"mean", "max", "final"}
     assert len(j["intentions"]) == len(conflict_run.beliefs) and all(len(r) == 2 for r in j["intentions"])
     with pytest.raises(ValueError, match="replan_every"):
         cr.CoordinationScene(replan_every=0)
@@ -77,3 +79,70 @@ def test_json_and_bad_input(conflict_run, capsys):
         cr.CoordinationScene(objects=[[0, 0, 0]])
     assert cli_main(["coordinate-reach", "--replan-every", "0"]) == 2
     assert "replan-every" in capsys.readouterr().err
+
+
+def test_the_decision_loop_sees_only_estimates_of_the_other(monkeypatch, scene):
+    """The other's plans (for inference, for its costs in a conflict, for the filter) start at
+    the observer's estimate, never the other's true state; the hand frames are the observed ones."""
+    calls = {"infer": [], "plan": [], "estimate": []}
+
+    def spy(name, fn):
+        def wrapped(scene, arm, start, horizon, *rest, **kw):
+            rest_copy = [np.array(r, copy=True) for r in rest]
+            calls[name].append((arm, np.array(start, copy=True), horizon, rest_copy))
+            return fn(scene, arm, start, horizon, *rest, **kw)
+        return wrapped
+
+    monkeypatch.setattr(cm, "infer_other", spy("infer", cm.infer_other))
+    monkeypatch.setattr(cm, "plan_other", spy("plan", cm.plan_other))
+    monkeypatch.setattr(cm, "estimate_other", spy("estimate", cm.estimate_other))
+    run = cm.coordinate(scene, seed=5)
+    k, T = scene.replan_every, scene.frames - 1
+    points = list(range(0, T, k))
+    for name in ("infer", "estimate"):            # per replanning point: observer 0 (sees arm 1), then 1
+        assert [(c[0], c[2]) for c in calls[name]] == [(1 - i, T - t0) for t0 in points for i in range(2)]
+    assert len(calls["plan"]) == 2 * len(calls["estimate"])   # once in the decision loop, once in the filter
+    for c, (t0, i) in zip(calls["infer"], [(t0, i) for t0 in points for i in range(2)]):
+        arm, start, _, (prior, y, *_) = c
+        np.testing.assert_array_equal(start, run.estimates[t0, i])
+        n = min(k, T - t0)
+        assert np.isnan(y[0]).all()                          # the replanning point's frame: already used
+        np.testing.assert_array_equal(y[1:], run.observed[arm, t0 + 1:t0 + n + 1])
+        if t0 == 0:
+            np.testing.assert_array_equal(start, scene.start)   # the start pose is common knowledge
+        else:
+            assert np.abs(start - run.states[arm, t0]).max() > 1e-4   # an estimate, not the truth
+    for arm, start, horizon, _ in calls["plan"]:
+        t0 = T - horizon
+        np.testing.assert_array_equal(start, run.estimates[t0, 1 - arm])
+
+
+def test_the_estimate_tracks_the_other_hand(conflict_run, scene):
+    run = conflict_run
+    np.testing.assert_array_equal(run.estimates[0], [scene.start, scene.start])
+    err = run.estimate_errors                                # (observer, frames), metres
+    # measured on seed 0: mean 7.3 mm and 3.9 mm (5.6 mm over both), max 14.8 mm; the bounds are < 2x
+    assert err.mean() < 0.011 and err.max() < 0.025
+    raw = np.stack([np.linalg.norm(scene.to_world(j, run.observed[j]) - run.hands[j], axis=-1)
+                    for j in (1, 0)])
+    assert err.mean() < 0.5 * raw.mean()                     # better than the raw hand (about 24 mm off)
+    assert (run.estimate_stds[1:] > 0).any() and np.isfinite(run.estimate_stds).all()
+
+
+# seeds 0..11 and a few large ones, none tuned on (the model has no parameter fitted to seeds)
+SEEDS = list(range(12)) + [4242, 90001]
+
+
+def test_over_seeds_the_arms_end_on_different_objects(scene):
+    """Measured: 35 of 35 seeds (0..29, 1000, 12345, 31337, 99991, 777777) end on different
+    objects with the observer that sees only the hand, as with the old one that saw the joint
+    state (/work/notes/coord_results.md); 35/35 puts the rate's 95% lower bound at about 0.92
+    (rule of three), i.e. 13 of these 14 seeds, the bound asserted."""
+    different, errors = 0, []
+    for seed in SEEDS:
+        run = cr.coordinate(scene, seed=seed)
+        different += run.final_targets[0] != run.final_targets[1]
+        errors += [np.linalg.norm(run.hands[i, -1] - scene.objects[g])
+                   for i, g in enumerate(run.final_targets)]
+    assert different >= 13, f"{different} of {len(SEEDS)} seeds end on different objects"
+    assert max(errors) < 0.02                                # every hand ends on its object (measured < 1 mm)

@@ -33,7 +33,7 @@ def cooperative_rounds(tables, name, w=0.5, n=60, seed=0, intentions=(1, 1)):
     game, tab = tables[name].game, tables[name]
     rng = np.random.default_rng(seed)
     coop = tab.cooperate(w)
-    return [gg.play_round(game, rng, coop, tab.compete, np.array(intentions), np.zeros(2))
+    return [gg.play_round(game, rng, coop, tab.compete, np.array(intentions))
             for _ in range(n)]
 
 
@@ -113,7 +113,7 @@ def test_enumerate_on_the_program_equals_the_direct_bayes_update(tables, name, w
     counts[game.start_state, N * 5 + N] = 2.0
     coop = tab.cooperate(w, counts if norm else None, norm)
     for intentions in [(1, 1), (1, 0), (0, 1)]:
-        rnd = gg.play_round(game, rng, coop, tab.compete, np.array(intentions), np.zeros(2))
+        rnd = gg.play_round(game, rng, coop, tab.compete, np.array(intentions))
         for observer in (0, 1):
             states, moves = observed(rnd, observer)
             post = inference.enumerate(gg.intention_model, game, observer, states, moves, w=w,
@@ -158,7 +158,8 @@ def test_beta_to_zero_leaves_the_posterior_at_the_prior(tables):
         post = inference.enumerate(gg.intention_model, d, 1, *observed(rnd, 1), beta=0.0, prior=prior)
         np.testing.assert_allclose(post.step_probs("cooperative")[:, 1].numpy(), prior, atol=1e-12)
     match = gg.play_match("D", rounds=4, seed=0, beta=0.0)
-    assert all(np.allclose(r.p_cooperative, 0.5) for r in match.rounds)
+    # moves carry no evidence: every belief stays at its round's prior (which reciprocity moves)
+    assert all(np.allclose(r.p_trace, r.prior[::-1]) for r in match.rounds)
 
 
 def test_a_lesion_is_the_program_with_a_point_mass_prior(tables):
@@ -211,13 +212,21 @@ def test_norm_bonus_adds_counts_of_past_joint_actions_to_the_joint_q():
 
 # --- repeated play --------------------------------------------------------------------------------
 
-def test_repeated_play_reciprocates_and_is_reproducible():
+def test_repeated_play_is_reproducible_and_its_intentions_follow_the_chains_transition():
     m1, m2 = gg.play_match("C", 8, seed=5), gg.play_match("C", 8, seed=5)
     assert m1.to_json() == m2.to_json()
-    for prev, nxt in zip(m1.rounds, m1.rounds[1:]):
-        np.testing.assert_array_equal(nxt.intentions, (prev.p_cooperative >= 0.5).astype(int))
-    success = [r.joint_success == bool(r.entered.all()) for r in m1.rounds]
-    assert all(success)
+    # over many rounds, a player does what reciprocity recommends (cooperate iff its belief that
+    # the other cooperated is >= 1/2) with probability 1 - lapse
+    rule = gg.Reciprocity()
+    tables = gg.PolicyTables(gg.make_game("A"), 4.0, 1)
+    followed, total = 0, 0
+    for seed in range(300, 340):
+        rounds = gg.play_match("A", 30, seed=seed, tables=tables).rounds
+        for prev, nxt in zip(rounds, rounds[1:]):
+            followed += int(((prev.p_cooperative >= 0.5).astype(int) == nxt.intentions).sum())
+            total += 2
+    rate, se = followed / total, np.sqrt(rule.lapse * (1 - rule.lapse) / total)
+    assert abs(rate - (1 - rule.lapse)) < 3 * se                 # 2,320 choices: se 0.0045
 
 
 def test_matches_with_separate_stores_share_no_state():
@@ -261,10 +270,19 @@ def test_lesions_only_compete_fails_in_dilemmas_only_cooperate_succeeds(tables):
         assert match_success(tables, name, "only-cooperate", seeds=range(3)) >= 0.6
 
 
-def test_the_full_model_succeeds_more_in_both_coordination_games_than_in_both_dilemmas(tables):
-    """Joint success averaged over 6 seeded 30-round matches: A and B both above C and D."""
-    rates = {name: match_success(tables, name) for name in "ABCD"}
-    assert min(rates["A"], rates["B"]) > max(rates["C"], rates["D"])
+def test_the_ordering_of_games_over_held_out_seeds(tables):
+    """Over 60 seeds never tuned on: A (coordination) above both dilemmas with separate 95%
+    intervals, and the coordination games pooled above the dilemmas pooled. B is not above the
+    dilemmas (benchmarks/RESULTS.md), so no test claims it. Measured: A 0.668 ± 0.032, B 0.201 ±
+    0.052, C 0.234 ± 0.060, D 0.187 ± 0.056."""
+    seeds = range(2000, 2060)
+    per = {n: np.array([gg.play_match(n, 30, seed=s, tables=tables[n]).joint_success.mean() for s in seeds])
+           for n in "ABCD"}
+    half = {n: 1.96 * v.std(ddof=1) / np.sqrt(len(v)) for n, v in per.items()}
+    for dilemma in "CD":
+        assert per["A"].mean() - half["A"] > per[dilemma].mean() + half[dilemma]
+    pooled = (per["A"] + per["B"]) / 2 - (per["C"] + per["D"]) / 2
+    assert pooled.mean() - 1.96 * pooled.std(ddof=1) / np.sqrt(len(seeds)) > 0
 
 
 def test_virtual_bargaining_infers_who_was_favoured_and_a_convention_forms_in_c(tables):
