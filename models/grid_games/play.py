@@ -30,7 +30,7 @@ from .constants import BETA, LEVEL_K, NORM_WEIGHT, PRIOR_COOPERATIVE
 from .intention import lesioned_prior
 from .maps import make_game
 from .policies import W_GRID, PolicyTables, nearest_weight, weight_posterior
-from .repeated import Reciprocity, RoundPolicies, filter_match, posterior_cooperative, round_log_likelihoods
+from .repeated import FilterResult, Reciprocity, RoundPolicies, next_round_prior, round_posteriors
 
 __all__ = ["Round", "Match", "play_match", "play_round", "observe_match"]
 
@@ -159,7 +159,7 @@ def play_match(name: str, rounds: int = 30, seed: int = 0, lesion: str | None = 
     tables = _match_tables(name, beta, k, tables)
     game = tables.game
     rng = np.random.default_rng(seed)
-    fixed = lesion is not None
+    fixed = start_prior in (0.0, 1.0)
     belief_prior = np.full(2, start_prior)
     intentions = (rng.random(2) < start_prior).astype(int)
     history, both = [], []
@@ -178,8 +178,8 @@ def play_match(name: str, rounds: int = 30, seed: int = 0, lesion: str | None = 
         if norm_counts is not None:
             joint = game.joint_index(rnd.moves[:, 0], rnd.moves[:, 1])
             np.add.at(norm_counts, (rnd.states, joint), both[-1])
+        belief_prior = next_round_prior(rule, np.full(2, start_prior), end)
         if not fixed:
-            belief_prior = rule.next_cooperative(end, end[::-1])
             intentions = (rng.random(2) < rule.next_cooperative(intentions, end[::-1])).astype(int)
     return match
 
@@ -212,8 +212,7 @@ def play_round(game: MarkovGame, rng: np.random.Generator, coop: np.ndarray, com
             break
     states, moves = np.array(states), np.array(moves)
     prior = np.broadcast_to(np.asarray(prior, dtype=float), (2,))
-    log_lik = round_log_likelihoods(RoundPolicies(coop, comp), states, moves)
-    trace = posterior_cooperative(prior[None, :], log_lik)
+    trace = round_posteriors(prior, RoundPolicies(coop, comp), states, moves)
     observers = trace[:, ::-1]                              # observer i's belief about the other
     return Round(states=states, moves=moves, scores=scores, entered=np.asarray(entered, dtype=bool),
                  p_cooperative=observers[-1], p_trace=observers, intentions=np.array(intentions), w=w,
@@ -237,19 +236,23 @@ def observe_match(tables: PolicyTables, rounds, *, lesion: str | None = None,
     """
     rule = Reciprocity() if rule is None else rule
     game = tables.game
-    start = lesioned_prior(prior, lesion)
+    start = np.full(2, lesioned_prior(prior, lesion))
     norm_counts = np.zeros((game.n_states, N_JOINT)) if norm_weight else None
     rounds = [(np.asarray(s, dtype=int), np.asarray(m, dtype=int)) for s, m in rounds]
-    policies, ws, both = [], [], []
-    result = None
+    ws, both, priors, traces = [], [], [], []
+    current = start
     for r, (states, moves) in enumerate(rounds):
         w = 0.5
         if bargain:
             w = nearest_weight(np.dot(weight_posterior(tables, rounds[:r], both), W_GRID.numpy()))
         ws.append(w)
-        policies.append(RoundPolicies(tables.cooperate(w, norm_counts, norm_weight), tables.compete))
-        result = filter_match(rounds[: r + 1], policies, rule, start)
-        both.append(float(result.both_cooperated[-1]))
+        policies = RoundPolicies(tables.cooperate(w, norm_counts, norm_weight), tables.compete)
+        priors.append(current)
+        traces.append(round_posteriors(current, policies, states, moves))
+        end = traces[-1][-1]
+        both.append(float(end.prod()))
+        current = next_round_prior(rule, start, end)
         if norm_counts is not None:
             np.add.at(norm_counts, (states, game.joint_index(moves[:, 0], moves[:, 1])), both[-1])
+    result = FilterResult(priors=np.array(priors), traces=traces, ends=np.array([t[-1] for t in traces]))
     return result, np.array(ws)

@@ -37,7 +37,8 @@ import torch
 
 from .constants import INERTIA, LAPSE, RECIPROCITY_RULE
 
-__all__ = ["Reciprocity", "RoundPolicies", "filter_match", "repeated_play_model", "FilterResult"]
+__all__ = ["Reciprocity", "RoundPolicies", "filter_match", "round_posteriors", "next_round_prior",
+           "repeated_play_model", "FilterResult"]
 
 
 @dataclass(frozen=True)
@@ -135,6 +136,20 @@ def posterior_cooperative(prior, log_lik) -> np.ndarray:
     return p[..., 1] / p.sum(-1)
 
 
+def round_posteriors(prior, policies: RoundPolicies, states, moves) -> np.ndarray:
+    """The filter within a round: (T, 2) P(I_j = 1 | the round's prior (2,), moves 0..t of the round)."""
+    prior = np.broadcast_to(np.asarray(prior, dtype=float), (2,))
+    return posterior_cooperative(prior[None, :], round_log_likelihoods(policies, states, moves))
+
+
+def next_round_prior(rule: Reciprocity, start, end) -> np.ndarray:
+    """The next round's prior (2,): the chain's transition under this round's posterior ``end``
+    (2,), each player's belief about the other being the other's entry of ``end``; a point-mass
+    ``start`` (a lesion) stays fixed."""
+    start = np.broadcast_to(np.asarray(start, dtype=float), (2,))
+    return np.where(np.isin(start, (0.0, 1.0)), start, rule.next_cooperative(end, end[::-1]))
+
+
 def filter_match(rounds, policies, rule: Reciprocity, prior=0.5) -> FilterResult:
     """The players' (and any observer's) beliefs over a match: the exact filter of the model.
 
@@ -150,18 +165,13 @@ def filter_match(rounds, policies, rule: Reciprocity, prior=0.5) -> FilterResult
     if len(policies) != len(rounds):
         raise ValueError(f"filter_match: {len(rounds)} rounds but {len(policies)} round policies")
     start = np.broadcast_to(np.asarray(prior, dtype=float), (2,)).copy()
-    fixed = np.isin(start, (0.0, 1.0))
-    priors, traces, ends = [], [], []
+    priors, traces = [], []
     current = start
     for (states, moves), pol in zip(rounds, policies):
         priors.append(current)
-        trace = posterior_cooperative(current[None, :], round_log_likelihoods(pol, states, moves))
-        traces.append(trace)
-        end = trace[-1]
-        ends.append(end)
-        belief = end[::-1]                                  # c_j: j's belief about the other
-        current = np.where(fixed, start, rule.next_cooperative(end, belief))
-    return FilterResult(priors=np.array(priors), traces=traces, ends=np.array(ends))
+        traces.append(round_posteriors(current, pol, states, moves))
+        current = next_round_prior(rule, start, traces[-1][-1])
+    return FilterResult(priors=np.array(priors), traces=traces, ends=np.array([t[-1] for t in traces]))
 
 
 def repeated_play_model(rounds, policies, rule: Reciprocity, beliefs, prior=0.5):
