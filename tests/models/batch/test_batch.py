@@ -305,3 +305,35 @@ def test_a_cluster_started_by_hand_with_the_readmes_config(capsys, reach_scene, 
         for p in started[::-1]:
             p.terminate()
             p.wait(timeout=30)
+
+
+def test_a_scene_file_naming_your_own_mjcf_model(capsys, tmp_path):
+    """``--scene`` with an ``mjcf`` key scores recordings of a user's model (gymnasium's reacher)."""
+    import shutil
+
+    from ppl_ige.models.reaching.mjcf_scene import MjcfScene
+    from tests.public_models import gymnasium_asset
+
+    shutil.copy(gymnasium_asset("reacher.xml"), tmp_path / "reacher.xml")
+    targets = [[0.15, 0.05, 0.01], [0.0, 0.15, 0.01], [-0.1, 0.1, 0.01], [0.12, -0.08, 0.01]]
+    (tmp_path / "scene.json").write_text(json.dumps({"mjcf": "reacher.xml", "site": "fingertip",
+                                                     "targets": targets, "start": {"joint1": 0.5},
+                                                     "horizon": 60}))
+    scene = MjcfScene.load(tmp_path / "scene.json")
+    (tmp_path / "rec").mkdir()
+    observed = {}
+    for goal in (1, 3):
+        y = G.synthetic_observations(scene, goal, seed=goal)[:40]
+        path = tmp_path / "rec" / f"reach_{goal}.csv"
+        _write_recording(path, ("x", "y", "z"), y)
+        observed[str(path)] = y
+    status, summary = _batch(capsys, "reach", "--observations", str(tmp_path / "rec"),
+                             "--scene", str(tmp_path / "scene.json"), "--out", str(tmp_path / "o.csv"),
+                             "--workers", "0")
+    assert status == 0 and summary["ok"] == 2
+    rows = {r["file"]: r for r in _read(tmp_path / "o.csv")}
+    with ige.handlers.cache():
+        for path, y in observed.items():
+            expected = G.online_posterior(scene, y).numpy()[-1]
+            got = np.array([float(rows[path][f"p_goal_{k}"]) for k in range(4)])
+            np.testing.assert_allclose(got, expected, atol=1e-9)
