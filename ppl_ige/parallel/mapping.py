@@ -120,7 +120,7 @@ def map_items(work: Callable, items: Sequence, *, keys: Sequence[str], seed: int
         e.g. to write it out at once.
     :param progress: a progress bar (None: on a terminal only).
     :param chunk: items per Dask task (consecutive items; their results still arrive one by one
-        when the task ends). Dask costs milliseconds a task (about 3 on a 2-core machine), so
+        when the task ends). Dask costs milliseconds a task (about 2.4 on a 2-core machine), so
         short items want chunks (benchmarks/RESULTS.md, "Beyond one machine").
     :returns: one :class:`ItemResult` per item, in the order of ``items``.
     :raises ValueError: keys not unique strings, or not one per item; ``chunk`` < 1.
@@ -177,16 +177,32 @@ def _map_on_cluster(client, work, items, keys, seeds, kwargs, arrived, chunk: in
     task = functools.partial(run_chunk, work, kwargs=kwargs)
     submitted = client.map(task, jobs, pure=False, key=[f"ppl-ige-items-{run}-{at[0]}" for at in chunks])
     futures = {f.key: (at, f) for at, f in zip(chunks, submitted)}
-    for f, done in as_completed(submitted, with_results=True, raise_errors=False):   # results fetched async
-        at, _ = futures[f.key]
-        if f.status == "error":
-            e = done[1]
-            done = [ItemResult(keys[i], seeds[i], error=_cluster_error(e, items[i], shared)) for i in at]
-        for i, r in zip(at, done):
-            arrived(i, r)
-        f.release()
+    for batch in as_completed(submitted).batches():          # not with_results: dask/distributed#7331 hangs
+        finished = [f for f in batch if f.status == "finished"]
+        values = dict(zip([f.key for f in finished], client.gather(finished))) if finished else {}
+        for f in batch:
+            at, _ = futures[f.key]
+            if f.key in values:
+                done = values[f.key]
+            else:
+                failure = _exception_of(f)
+                done = [ItemResult(keys[i], seeds[i], error=_cluster_error(failure, items[i], shared))
+                        for i in at]
+            for i, r in zip(at, done):
+                arrived(i, r)
+            f.release()
     for f in shared.values():
         f.release()
+
+
+def _exception_of(future) -> BaseException:
+    """The exception a failed (or cancelled) future holds."""
+    try:
+        return future.exception()
+    except (KeyboardInterrupt, SystemExit):
+        raise
+    except BaseException as e:                                # a cancelled future raises its reason
+        return e
 
 
 def _cluster_error(e: BaseException, item, shared: dict) -> str:
