@@ -210,20 +210,14 @@ def _run_at_beta(experiment: int, model: str, beta: float, data, plans: dict):
 
     :returns: ``(quantity -> (scenarios, options) array, correlation dict or None)``.
     """
-    import numpy as np
+    from ppl_ige.models.btom.people_comparison import predictions_in_people_order
 
     if experiment == 1:
-        from ppl_ige.models.btom.trucks_experiment import run_experiment1
-
-        result = run_experiment1(beta, model=model, data=data, store=plans)
-        rows = sorted(result.scenarios, key=lambda s: s["id"])
-        return {q: np.array([s[q] for s in rows]) for q in ("desire", "belief")}, result.correlation
-    from ppl_ige.models.btom.against_people import exp2_in_release_order
-    from ppl_ige.models.btom.carts_experiment import run_experiment2
-
-    result = run_experiment2(beta, model=model, data=data, store=plans)
-    world = exp2_in_release_order([s["arrangements"] for s in result.scenarios], data.stimuli)
-    return {"world": world}, result.correlation
+        from ppl_ige.models.btom.trucks_experiment import run_experiment1 as run
+    else:
+        from ppl_ige.models.btom.carts_experiment import run_experiment2 as run
+    result = run(beta, model=model, data=data, store=plans)
+    return predictions_in_people_order(experiment, result, data), result.correlation
 
 
 REFERENCE_KEY = {"desire": "desire", "belief": "belief", "world": "arrangements"}

@@ -124,19 +124,21 @@ def model_predictions(experiment: int, model: str, betas: Sequence[float], data,
     """
     betas = [float(b) for b in betas]
     if experiment == 1:
-        from .trucks_experiment import run_experiment1
+        from .trucks_experiment import run_experiment1 as run
+    else:
+        from .carts_experiment import run_experiment2 as run
+    results = run(betas, model=model, data=data, store=store, progress=progress)
+    return {b: predictions_in_people_order(experiment, r, data) for b, r in zip(betas, results)}
 
-        results = run_experiment1(betas, model=model, data=data, store=store, progress=progress)
-        out = {}
-        for b, result in zip(betas, results):
-            rows = sorted(result.scenarios, key=lambda s: s["id"])
-            out[b] = {q: np.array([s[q] for s in rows]) for q in QUANTITIES[1]}
-        return out
-    from .carts_experiment import run_experiment2
 
-    results = run_experiment2(betas, model=model, data=data, store=store, progress=progress)
-    return {b: {"world": exp2_in_release_order([s["arrangements"] for s in r.scenarios], data.stimuli)}
-            for b, r in zip(betas, results)}
+def predictions_in_people_order(experiment: int, result, data) -> dict:
+    """One :class:`~.results.ExperimentResult`'s predictions as people's judgments are ordered:
+    quantity -> array, Experiment 1 ``desire`` and ``belief`` (78, 3) by scenario id, Experiment 2
+    ``world`` (19, 6) in the release's scenario order."""
+    if experiment == 1:
+        rows = sorted(result.scenarios, key=lambda s: s["id"])
+        return {q: np.array([s[q] for s in rows]) for q in QUANTITIES[1]}
+    return {"world": exp2_in_release_order([s["arrangements"] for s in result.scenarios], data.stimuli)}
 
 
 def _check_options(people: People, experiment: int) -> None:

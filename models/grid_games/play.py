@@ -29,7 +29,7 @@ from ppl_ige.planning.markov_game import ACTIONS, N_ACTIONS, N_JOINT, MarkovGame
 from .constants import BETA, LEVEL_K, NORM_WEIGHT, PRIOR_COOPERATIVE
 from .intention import lesioned_prior
 from .maps import make_game
-from .policies import W_GRID, PolicyTables, nearest_weight, weight_posterior
+from .policies import W_GRID, PolicyTables, nearest_weight, weight_posterior_mean
 from .repeated import FilterResult, Reciprocity, RoundPolicies, next_round_prior, round_posteriors
 
 __all__ = ["Round", "Match", "play_match", "play_round", "observe_match"]
@@ -117,6 +117,37 @@ def _match_tables(name: str, beta: float, k: int, tables: PolicyTables | None) -
     return tables
 
 
+class LearnedAcrossRounds:
+    """What the players learn from round to round, each round counted by the posterior ``q`` that
+    both cooperated in it: the group weight (virtual bargaining, the running
+    ``sum_r q_r log pi_G(moves_r; w)`` of :func:`~.policies.weight_posterior`) and the norm
+    counts of earlier joint actions.
+
+    :param tables: the game's :class:`PolicyTables`.
+    :param norm_weight: eta (0: no norms).
+    :param bargain: re-infer ``w`` (else 0.5 throughout).
+    """
+
+    def __init__(self, tables: PolicyTables, norm_weight: float, bargain: bool):
+        self.tables, self.norm_weight, self.bargain = tables, norm_weight, bargain
+        self.log_weight = np.zeros(len(W_GRID))
+        self.norm_counts = np.zeros((tables.game.n_states, N_JOINT)) if norm_weight else None
+
+    def round_policies(self) -> tuple[float, RoundPolicies]:
+        """The next round's grid weight and the policies it is played with."""
+        w = nearest_weight(weight_posterior_mean(self.log_weight)) if self.bargain else 0.5
+        coop = self.tables.cooperate(w, self.norm_counts, self.norm_weight)
+        return w, RoundPolicies(coop, self.tables.compete)
+
+    def record(self, states, moves, both: float) -> None:
+        """Learn from a round whose players both cooperated with probability ``both``."""
+        if both > 0:
+            self.log_weight = self.log_weight + both * self.tables.weight_log_likelihood(states, moves)
+        if self.norm_counts is not None:
+            joint = self.tables.game.joint_index(moves[:, 0], moves[:, 1])
+            np.add.at(self.norm_counts, (states, joint), both)
+
+
 def play_match(name: str, rounds: int = 30, seed: int = 0, lesion: str | None = None, beta: float = BETA,
                prior: float = PRIOR_COOPERATIVE, k: int = LEVEL_K, norm_weight: float = NORM_WEIGHT,
                bargain: bool = True, *,
@@ -162,22 +193,14 @@ def play_match(name: str, rounds: int = 30, seed: int = 0, lesion: str | None = 
     fixed = start_prior in (0.0, 1.0)
     belief_prior = np.full(2, start_prior)
     intentions = (rng.random(2) < start_prior).astype(int)
-    history, both = [], []
-    norm_counts = np.zeros((game.n_states, N_JOINT)) if norm_weight else None
+    learning = LearnedAcrossRounds(tables, norm_weight, bargain)
     match = Match(game=name, lesion=lesion)
     for _ in range(rounds):
-        w = 0.5
-        if bargain:
-            w = nearest_weight(np.dot(weight_posterior(tables, history, both), W_GRID.numpy()))
-        policies = RoundPolicies(tables.cooperate(w, norm_counts, norm_weight), tables.compete)
+        w, policies = learning.round_policies()
         rnd = play_round(game, rng, policies.cooperate, policies.compete, intentions, belief_prior, w=w)
         match.rounds.append(rnd)
         end = rnd.p_cooperative[::-1]                      # P(player j cooperated), j = blue, yellow
-        history.append((rnd.states, rnd.moves))
-        both.append(float(end.prod()))
-        if norm_counts is not None:
-            joint = game.joint_index(rnd.moves[:, 0], rnd.moves[:, 1])
-            np.add.at(norm_counts, (rnd.states, joint), both[-1])
+        learning.record(rnd.states, rnd.moves, float(end.prod()))
         belief_prior = next_round_prior(rule, np.full(2, start_prior), end)
         if not fixed:
             intentions = (rng.random(2) < rule.next_cooperative(intentions, end[::-1])).astype(int)
@@ -235,24 +258,18 @@ def observe_match(tables: PolicyTables, rounds, *, lesion: str | None = None,
         P(player j cooperates in round r | everything up to move t)) and the (R,) weights.
     """
     rule = Reciprocity() if rule is None else rule
-    game = tables.game
     start = np.full(2, lesioned_prior(prior, lesion))
-    norm_counts = np.zeros((game.n_states, N_JOINT)) if norm_weight else None
-    rounds = [(np.asarray(s, dtype=int), np.asarray(m, dtype=int)) for s, m in rounds]
-    ws, both, priors, traces = [], [], [], []
+    learning = LearnedAcrossRounds(tables, norm_weight, bargain)
+    ws, priors, traces = [], [], []
     current = start
-    for r, (states, moves) in enumerate(rounds):
-        w = 0.5
-        if bargain:
-            w = nearest_weight(np.dot(weight_posterior(tables, rounds[:r], both), W_GRID.numpy()))
+    for states, moves in rounds:
+        states, moves = np.asarray(states, dtype=int), np.asarray(moves, dtype=int)
+        w, policies = learning.round_policies()
         ws.append(w)
-        policies = RoundPolicies(tables.cooperate(w, norm_counts, norm_weight), tables.compete)
         priors.append(current)
         traces.append(round_posteriors(current, policies, states, moves))
         end = traces[-1][-1]
-        both.append(float(end.prod()))
+        learning.record(states, moves, float(end.prod()))
         current = next_round_prior(rule, start, end)
-        if norm_counts is not None:
-            np.add.at(norm_counts, (states, game.joint_index(moves[:, 0], moves[:, 1])), both[-1])
     result = FilterResult(priors=np.array(priors), traces=traces, ends=np.array([t[-1] for t in traces]))
     return result, np.array(ws)

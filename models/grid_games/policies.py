@@ -25,7 +25,7 @@ from ppl_ige.planning.joint_planning import joint_policy, joint_q, marginals
 from ppl_ige.planning.level_k import LevelKPlanner
 from ppl_ige.planning.markov_game import MarkovGame, PlayerTask
 
-__all__ = ["W_GRID", "PolicyTables", "weight_posterior", "nearest_weight"]
+__all__ = ["W_GRID", "PolicyTables", "weight_posterior", "weight_posterior_mean", "nearest_weight"]
 
 W_GRID = torch.linspace(0.0, 1.0, 21, dtype=torch.float64)
 """The weights over which virtual bargaining infers w (uniform prior)."""
@@ -125,5 +125,15 @@ def weight_posterior(tables: PolicyTables, rounds, weights=None) -> np.ndarray:
     for (states, moves), q in zip(rounds, weights):
         if q > 0:
             log_post = log_post + q * tables.weight_log_likelihood(states, moves)
+    return normalized(log_post)
+
+
+def normalized(log_post) -> np.ndarray:
+    """The posterior (21,) on ``W_GRID`` of an unnormalized log posterior."""
     post = np.exp(log_post - log_post.max())
     return post / post.sum()
+
+
+def weight_posterior_mean(log_post) -> float:
+    """The posterior mean of w from an unnormalized log posterior (21,) on ``W_GRID``."""
+    return float(np.dot(normalized(log_post), W_GRID.numpy()))

@@ -71,6 +71,19 @@ def _read(path):
                                                         int(r.get("goal") or 0)))
 
 
+def _reach_args(reaches, reach_scene, method, particles, seed):
+    """The arguments of ``batch reach`` over the module's good recordings by a sampling method."""
+    return ["reach", "--observations", str(reaches[0] / "reach_*.csv"), "--scene", reach_scene[1],
+            "--method", method, "--particles", str(particles), "--seed", str(seed)]
+
+
+def _serial(capsys, args, tmp_path):
+    """Run ``args`` in this process into ``serial.csv``; its rows."""
+    status, _ = _batch(capsys, *args, "--out", str(tmp_path / "serial.csv"), "--workers", "0")
+    assert status == 0
+    return _read(tmp_path / "serial.csv")
+
+
 def _batch(capsys, *argv):
     status = main(["batch", *argv, "--json"])
     out = capsys.readouterr()
@@ -126,33 +139,25 @@ def test_the_plans_are_computed_once_and_read_from_the_shared_store_on_every_wor
 
 def test_a_cluster_writes_the_serial_runs_file_and_the_environment_names_the_scheduler(
         capsys, reach_scene, reaches, tmp_path, monkeypatch):
-    _, scene_file = reach_scene
-    folder, _ = reaches
-    args = ["reach", "--observations", str(folder / "reach_*.csv"), "--scene", scene_file,
-            "--method", "importance", "--particles", "400", "--seed", "3"]
-    status, _ = _batch(capsys, *args, "--out", str(tmp_path / "serial.csv"), "--workers", "0")
-    assert status == 0
+    args = _reach_args(reaches, reach_scene, "importance", 400, 3)
+    serial = _serial(capsys, args, tmp_path)
     status, summary = _batch(capsys, *args, "--out", str(tmp_path / "local.csv"), "--workers", "2")
     assert status == 0 and summary["workers"] == 2
     assert summary["scheduler"].startswith("tcp://127.0.0.1:")
-    assert _read(tmp_path / "local.csv") == _read(tmp_path / "serial.csv")
+    assert _read(tmp_path / "local.csv") == serial
     with connect(workers=2) as client:
         monkeypatch.setenv("DASK_SCHEDULER_ADDRESS", client.scheduler.address)
         status, summary = _batch(capsys, *args, "--out", str(tmp_path / "joined.csv"))
         assert status == 0 and summary["scheduler"] == client.scheduler.address
         assert main(["batch", *args, "--out", str(tmp_path / "x.csv"), "--workers", "2"]) == 2
         assert "own workers" in capsys.readouterr().err
-    assert _read(tmp_path / "joined.csv") == _read(tmp_path / "serial.csv")
+    assert _read(tmp_path / "joined.csv") == serial
 
 
 def test_a_worker_killed_mid_run_leaves_the_file_complete_and_equal_to_the_serial_run(
         capsys, reach_scene, reaches, tmp_path):
-    _, scene_file = reach_scene
-    folder, _ = reaches
-    args = ["reach", "--observations", str(folder / "reach_*.csv"), "--scene", scene_file,
-            "--method", "smc", "--particles", "600", "--seed", "1"]
-    status, _ = _batch(capsys, *args, "--out", str(tmp_path / "serial.csv"), "--workers", "0")
-    assert status == 0
+    args = _reach_args(reaches, reach_scene, "smc", 600, 1)
+    serial = _serial(capsys, args, tmp_path)
     out = tmp_path / "killed.csv"
     with connect(workers=2) as client:
         pids = sorted(client.run(os.getpid).values())
@@ -175,7 +180,7 @@ def test_a_worker_killed_mid_run_leaves_the_file_complete_and_equal_to_the_seria
         assert killed and pids[0] not in client.run(os.getpid).values()
     assert killed[0][1] < 8                                  # killed with recordings still to score
     assert status == 0 and summary["ok"] == 8
-    assert _read(out) == _read(tmp_path / "serial.csv")
+    assert _read(out) == serial
 
 
 def test_resume_runs_only_what_a_crash_left_undone(capsys, reach_scene, reaches, tmp_path):
@@ -296,11 +301,11 @@ def test_a_cluster_started_by_hand_with_the_readmes_config(capsys, reach_scene, 
                                            "torch" in __import__("sys").modules))
         assert list(settings.values()) == [(None, False, True)] * 2        # preloaded, glibc's default
         args = ["reach", "--observations", str(folder / "reach_*.csv"), "--scene", scene_file]
-        _batch(capsys, *args, "--out", str(tmp_path / "serial.csv"), "--workers", "0")
+        serial = _serial(capsys, args, tmp_path)
         status, summary = _batch(capsys, *args, "--out", str(tmp_path / "cluster.csv"),
                                  "--scheduler", address)
         assert status == 0 and summary["workers"] == 2
-        assert _read(tmp_path / "cluster.csv") == _read(tmp_path / "serial.csv")
+        assert _read(tmp_path / "cluster.csv") == serial
     finally:
         for p in started[::-1]:
             p.terminate()
