@@ -73,8 +73,8 @@ def _enum_trace_finding_plates(model, args, kwargs):
 def _latent_and_observed(trace):
     latent, observed = [], []
     for name, site in trace.nodes.items():
-        if site["type"] != "sample" or site_is_subsample(site):
-            continue
+        if site["type"] != "sample" or site_is_subsample(site) or site["infer"].get("_deterministic"):
+            continue  # pyro.deterministic records (and sites a lesion fixes) are not steps
         if site["is_observed"]:
             observed.append(name)
         elif site["infer"].get("_enumerate_dim") is not None:

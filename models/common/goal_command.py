@@ -20,6 +20,30 @@ def add_inference_options(p) -> None:
                    help="particles for --method importance or smc (default 20000)")
 
 
+TIMING_MODELS = ("free", "fixed")
+"""Timing models of a goal command: onset and duration inferred (free), or the fixed-timing lesion."""
+MAX_RECORDING_S = 2.5
+"""The longest recording a goal command reads, seconds: the timed model's filter tables grow
+with it (about 0.2 MB a frame on the reaching scene)."""
+
+
+def add_timing_options(p, what: str = "movement") -> None:
+    """``--timing``, and ``--duration``/``--onset`` of the simulated movement."""
+    p.add_argument("--timing", choices=TIMING_MODELS, default="free",
+                   help=f"free (default): infer when the {what} starts and how long it takes, with the goal; "
+                        f"fixed: the lesion that assumes it starts at frame 0 and lasts the scene's frames")
+    p.add_argument("--duration", type=float, metavar="S",
+                   help=f"the simulated {what}'s duration, seconds (the nearest on the model's grid; default the "
+                        "scene's own)")
+    p.add_argument("--onset", type=float, metavar="S",
+                   help=f"seconds at rest before the simulated {what} (default 0)")
+
+
+def max_recording_frames(scene) -> int:
+    """The most frames a recording of ``scene`` may have: :data:`MAX_RECORDING_S` (at least the scene's)."""
+    return max(int(scene.frames), int(round(MAX_RECORDING_S / scene.body.dt)) + 1)
+
+
 def read_frames_csv(path: str, columns: tuple, frames: int, option: str = "--observations"):
     """Read a CSV of observed frames: a header naming ``columns``, one row per frame, empty or
     NaN cells where tracking was lost. Returns an (n, len(columns)) float array, NaN where lost.
@@ -116,6 +140,109 @@ def plan_and_infer(scene, observed=None, goal: int | None = None, seed: int = 0,
         t_infer = time.perf_counter() - t0
     return {"plans": plans, "goal": goal, "observed": observed, "states": states,
             "probs": probs / probs.sum(-1, keepdims=True), "timing": {"plan": t_plan, "infer": t_infer}}
+
+
+def simulated_timing(scene, grid, duration_s, onset_s) -> tuple[int, int, int]:
+    """The grid's duration index nearest ``duration_s`` (None: the scene's own), the onset in frames
+    (``onset_s``, None: 0) and the frames to simulate (the scene's, or enough to hold the goal
+    0.3 s after arriving), checked against the grid and :data:`MAX_RECORDING_S`.
+
+    :raises CliError: a non-finite or non-positive duration, a negative onset, an onset where the
+        scene has none, or a movement longer than the longest recording.
+    """
+    import numpy as np
+
+    dt = scene.body.dt
+    if duration_s is None:
+        j = grid.fixed_index
+    else:
+        if not (math.isfinite(duration_s) and duration_s > 0):
+            raise CliError(f"--duration must be a positive number of seconds, got {duration_s}")
+        dur_s, _ = grid.seconds()
+        j = int(np.argmin(np.abs(np.log(dur_s / duration_s))))
+    onset = 0
+    if onset_s is not None:
+        if not (math.isfinite(onset_s) and onset_s >= 0):
+            raise CliError(f"--onset must be a number of seconds >= 0, got {onset_s}")
+        onset = int(round(onset_s / dt))
+        if onset and grid.onsets == (0,):
+            raise CliError("--onset: this scene's movement does not start from rest, so it has no onset")
+    D = grid.durations[j]
+    frames = int(scene.frames) if onset + D + 1 <= scene.frames and duration_s is None and not onset \
+        else max(int(scene.frames), onset + D + 1 + int(round(0.3 / dt)))
+    if frames > max_recording_frames(scene):
+        raise CliError(f"--duration/--onset: {onset * dt:g} s at rest and {D * dt:g} s of movement make a recording "
+                       f"longer than {MAX_RECORDING_S:g} s")
+    return j, onset, frames
+
+
+def timed_plan_and_infer(scene, observed=None, goal: int | None = None, seed: int = 0, method: str = "enumerate",
+                         particles: int = 20000, timing: str = "free", duration_s=None, onset_s=None) -> dict:
+    """:func:`plan_and_infer` with the timed model (``ppl_ige.goals.timing``): plan every goal at
+    every duration of ``scene.timing_grid()``, simulate a movement (of ``duration_s`` after
+    ``onset_s`` at rest) unless ``observed`` is given, and infer goal, duration and onset after
+    every frame with the free model or (``timing="fixed"``) its fixed-timing lesion.
+
+    :returns: :func:`plan_and_infer`'s dict plus ``"timed"`` (the plans) and ``"timing_summary"``
+        (:func:`ppl_ige.goals.timing.timing_summary` at the last frame); ``"plans"`` are the
+        scene's own plans (its horizon).
+    """
+    import numpy as np
+
+    import ppl_ige as ige
+    from ppl_ige.goals.timing import DURATION, ONSET, fixed_timing, plan_timed, timed_goal_model, timed_observations
+    from ppl_ige.goals.timing import timing_summary
+
+    if timing not in TIMING_MODELS:
+        raise CliError(f"--timing must be one of {TIMING_MODELS}, got {timing!r}")
+    states = None
+    with ige.handlers.cache():
+        t0 = time.perf_counter()
+        grid = scene.timing_grid()
+        timed = plan_timed(scene, grid)
+        t_plan = time.perf_counter() - t0
+        if observed is None:
+            j, onset, frames = simulated_timing(scene, grid, duration_s, onset_s)
+            if goal is None:
+                goal = int(np.random.default_rng(seed).integers(scene.n_goals))
+            observed, states = timed_observations(scene, timed, goal, j, onset, frames, seed, return_states=True)
+        model = timed_goal_model if timing == "free" else fixed_timing(grid, timed_goal_model)
+        t0 = time.perf_counter()
+        post = _posterior(model, (scene, observed, timed), method, particles, seed)
+        probs = post.step_probs(scene.goal_name).numpy().astype(np.float64)
+        if timing == "free":
+            summary = timing_summary(post.step_probs(DURATION)[-1], post.step_probs(ONSET)[-1], grid)
+        else:
+            d = np.eye(grid.n_durations)[grid.fixed_index]
+            summary = timing_summary(d, np.eye(grid.n_onsets)[grid.onsets.index(0)], grid, model="fixed")
+        t_infer = time.perf_counter() - t0
+    return {"plans": timed.plans[grid.fixed_index], "timed": timed, "goal": goal, "observed": observed,
+            "states": states, "probs": probs / probs.sum(-1, keepdims=True),
+            "timing": {"plan": t_plan, "infer": t_infer}, "timing_summary": summary}
+
+
+def _posterior(model, args, method, particles, seed):
+    """The :class:`~ppl_ige.inference.Posterior` of ``model(*args)`` by ``method``."""
+    from ppl_ige.inference import enumerate as enumerate_posterior
+    from ppl_ige.inference import importance, smc
+
+    if method == "enumerate":
+        return enumerate_posterior(model, *args, max_plate_nesting=0)
+    if method == "importance":
+        return importance(model, *args, num_samples=particles, seed=seed, max_plate_nesting=0)
+    return smc(model, *args, num_particles=particles, seed=seed, rejuvenate=True, max_plate_nesting=0)
+
+
+def timing_line(summary: dict) -> str:
+    """One line of a timing summary: how long the movement took and when it started."""
+    d, o = summary["duration_s"], summary["onset_s"]
+    if summary["model"] == "fixed":
+        return f"timing: fixed (the lesion): starts at frame 0 and lasts {d['mean']:.2f} s"
+    pct = int(round(100 * summary["level"]))
+    if summary["grid"]["onsets_s"] == [0.0]:
+        return f"timing: moves for {d['mean']:.2f} s ({pct}%: {d['interval'][0]:.2f}-{d['interval'][1]:.2f})"
+    return (f"timing: moves for {d['mean']:.2f} s ({pct}%: {d['interval'][0]:.2f}-{d['interval'][1]:.2f}) "
+            f"after {o['mean']:.2f} s at rest ({o['interval'][0]:.2f}-{o['interval'][1]:.2f})")
 
 
 def leading_goals(probs, marks, what: str = "goals", extra=None) -> list[str]:

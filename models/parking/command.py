@@ -5,12 +5,21 @@ with the same iLQG as reaching, and prints the posterior over spots after every 
 enumeration of the parking model: the reaching program with a car for a body). Spots are
 numbered from 0 in the scene's order (the built-in lot: 0-2 the left row, near to far;
 3-5 the right row).
+
+How long the drive takes is inferred with the spot (--timing free, the default): every spot
+is planned at six durations from 0.6 to 1.6 times the scene's horizon, and the car holds in
+its spot after it arrives. The car rolls in at speed, so there is no rest before the drive
+(its onset is frame 0). --timing fixed is the lesion that assumes the scene's own duration;
+--duration sets the simulated drive's. With --json: spots, car_start, car_start_heading,
+car_start_speed, dt, frames, observed_frames, true_target, posterior (one row per frame),
+timing ({model, duration_s and onset_s: {mean, interval}, arrival_s, level, grid}) and
+timing_s {plan, infer}.
 """
 
 from __future__ import annotations
 
 from ..cli import CliError, add_command
-from ..common.goal_command import leading_goals, plan_and_infer, settling_line
+from ..common.goal_command import leading_goals, settling_line, timed_plan_and_infer, timing_line
 
 
 def register(subparsers) -> None:
@@ -21,6 +30,12 @@ def register(subparsers) -> None:
     p.add_argument("--scene", metavar="FILE.json", help="parking-lot scene file (default: the built-in lot)")
     p.add_argument("--spot", type=int, metavar="N",
                    help="spot of the simulated drive, from 0 (default: drawn with --seed)")
+    p.add_argument("--timing", choices=("free", "fixed"), default="free",
+                   help="free (default): infer how long the drive takes, with the spot; fixed: the lesion that "
+                        "assumes the scene's own duration")
+    p.add_argument("--duration", type=float, metavar="S",
+                   help="the simulated drive's duration, seconds (the nearest on the model's grid; default the "
+                        "scene's own)")
     p.set_defaults(func=run)
 
 
@@ -36,6 +51,7 @@ def _summary(scene, result):
     H = entropy(probs)
     marks = sorted({f for f in (0, n // 8, n // 4, 3 * n // 8, n // 2, 3 * n // 4, n - 1) if 0 <= f < n})
     lines += leading_goals(probs, marks, "spots, entropy H in nats", extra=lambda f: f"   H = {H[f]:.2f}")
+    lines.append(timing_line(result["timing_summary"]))
     lines.append(f"time: plan {scene.n_spots} spots {timing['plan']:.3f} s, infer {timing['infer']:.3f} s")
     return "\n".join(lines)
 
@@ -55,7 +71,7 @@ def run(args) -> int:
     spot = int(np.random.default_rng(args.seed).integers(scene.n_spots)) if args.spot is None else args.spot
 
     _ = scene.body, scene.sensor          # build the MuJoCo model and the kinematics before timing the plans
-    result = plan_and_infer(scene, goal=spot, seed=args.seed)
+    result = timed_plan_and_infer(scene, goal=spot, seed=args.seed, timing=args.timing, duration_s=args.duration)
     probs = result["probs"]
 
     if args.plot:
@@ -72,8 +88,10 @@ def run(args) -> int:
             "car_start_speed": float(scene.car_start[3]),
             "dt": float(scene.body.dt),
             "frames": int(scene.frames),
+            "observed_frames": int(len(probs)),
             "true_target": spot,
             "posterior": [[float(p) for p in row] for row in probs],
+            "timing": result["timing_summary"],
             "timing_s": result["timing"],
         })
     else:

@@ -232,6 +232,18 @@ class ParkingScene(DiscreteGoals, JsonScene):
         p = np.full(K, 1.0 / K) if self.spot_prior is None else np.asarray(self.spot_prior)
         return torch.as_tensor(p, dtype=torch.float64)
 
+    def timing_grid(self, n_durations: int = 6):
+        """The durations of the timed model (:class:`ppl_ige.goals.timing.TimingGrid`): a drive
+        may take 0.6 to 1.6 times the scene's own horizon, log-normal around it (σ = 0.3). The car
+        rolls in at speed, so there is no rest before it and the only onset is frame 0."""
+        from ppl_ige.goals.timing import FittsPrior, TimingGrid
+
+        T = self.horizon * self.body.dt
+        prior = FittsPrior(a=T, b=0.0, width=1.0, log_std=0.3)
+        return TimingGrid.build(np.ones(self.n_spots), self.body.dt, self.horizon, prior,
+                                min_duration_s=0.6 * T, max_duration_s=1.6 * T, n_durations=n_durations,
+                                max_onset_s=0.0)
+
     def car_start_position(self) -> np.ndarray:
         """The tracked centre's position at frame 0, (3,)."""
         return np.array([self.car_start[0], self.car_start[1], 0.0])

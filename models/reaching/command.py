@@ -3,17 +3,27 @@
 Simulates a noisy reach to a target of the scene (or reads observed hand positions from a
 CSV file), plans all 16 targets with iLQG, and prints the posterior over targets after every
 frame (by enumeration of the reaching model). Targets are numbered row * 4 + col from 0:
-row 0 nearest the body, column 0 on the left hand's side. With --json: one object with
-targets, hand_start, dt, frames, observed_frames, true_target, posterior (one row of 16
-probabilities per observed frame) and timing_s {plan, infer} ("plan": the wall time to plan
-all 16 targets from cold in this process).
+row 0 nearest the body, column 0 on the left hand's side.
+
+When the reach starts and how long it takes are inferred with the target (--timing free, the
+default): every target is planned at six durations from 0.35 to 1.6 s, the hand rests before
+an onset of 0 to 0.6 s and holds the target after it arrives, so a recording may run up to
+2.5 s. --timing fixed is the lesion that assumes the reach starts at frame 0 and lasts the
+scene's 120 frames. --duration and --onset set the simulated reach's timing.
+
+With --json: one object with targets, hand_start, dt, frames, observed_frames, true_target,
+posterior (one row of 16 probabilities per observed frame), timing ({model, duration_s and
+onset_s: {mean, interval}, arrival_s: {mean}, level, grid}: the posterior over the reach's
+timing after the last frame, seconds, 90% intervals) and timing_s {plan, infer} ("plan": the
+wall time to plan every target at every duration from cold in this process).
 
 With --mjcf FILE.xml (or a scene file with an "mjcf" key) the body is your own MuJoCo
 model: --site names the site (or body) that reaches, --targets a CSV (header x,y,z, one row
 per target, metres, world frame) and --start optionally a CSV (a header naming joints, one
 row of their positions). Targets are then numbered by their row, 0-based (--target K), every
 target is checked to be within the site's reach first, and --json adds mjcf, site and
-reached (per target: whether its plan got there).
+reached (per target: whether its plan got there). A user's model keeps the fixed timing (its
+plans last --horizon steps from frame 0; --json then has no "timing").
 """
 
 from __future__ import annotations
@@ -21,10 +31,13 @@ from __future__ import annotations
 from ..cli import CliError, add_command, integer_at_least
 from ..common.goal_command import (
     add_inference_options,
+    add_timing_options,
     leading_goals,
-    plan_and_infer,
+    max_recording_frames,
     read_frames_csv,
     settling_line,
+    timed_plan_and_infer,
+    timing_line,
 )
 
 MAX_REACH_M = 2.0
@@ -43,7 +56,7 @@ def register(subparsers) -> None:
     p.add_argument("--observations", metavar="FILE.csv",
                    help="observed hand positions instead of a simulated reach: header x,y,z, one row per "
                         "frame, metres, in the scene's frame; empty or NaN cells where the hand was lost; "
-                        "fewer rows than the scene's frames are the reach so far")
+                        "fewer rows than the reach are the reach so far; up to 2.5 s of frames")
     p.add_argument("--mjcf", metavar="FILE.xml",
                    help="your own MuJoCo model (MJCF) instead of the built-in arm; needs --site and "
                         "--targets")
@@ -60,6 +73,7 @@ def register(subparsers) -> None:
                    help="with --mjcf: the start pose, a header naming hinge/slide joints and one row of "
                         "their positions (others keep keyframe 0 or qpos0)")
     add_inference_options(p)
+    add_timing_options(p, "reach")
     p.set_defaults(func=run)
 
 
@@ -88,14 +102,16 @@ def _summary(scene, result, n_seen):
         lines = [f"observed frames: {n} ({n_seen} seen) of the scene's {scene.frames}"]
     marks = sorted({f for f in (0, n // 8, n // 4, n // 2, 3 * n // 4, n - 1) if 0 <= f < n})
     lines += leading_goals(probs, marks, "targets")
+    lines.append(timing_line(result["timing_summary"]))
     lines.append(f"time: plan 16 targets {timing['plan']:.3f} s, infer {timing['infer']:.3f} s")
     return "\n".join(lines)
 
 
-def reach_record(scene, hand_start, probs, target, timing) -> dict:
+def reach_record(scene, hand_start, probs, target, timing, timing_summary=None) -> dict:
     """The ``reach --json`` object: targets, hand_start, dt, frames, observed_frames,
-    true_target, posterior (one row per observed frame) and timing_s."""
-    return {
+    true_target, posterior (one row per observed frame), timing (the posterior over the reach's
+    duration and onset, where the model has one) and timing_s."""
+    record = {
         "targets": scene.targets.tolist(),
         "hand_start": [float(v) for v in hand_start],
         "dt": float(scene.body.dt),
@@ -105,6 +121,9 @@ def reach_record(scene, hand_start, probs, target, timing) -> dict:
         "posterior": [[float(p) for p in row] for row in probs],
         "timing_s": timing,
     }
+    if timing_summary is not None:
+        record["timing"] = timing_summary
+    return record
 
 
 def check_reach_distance(scene, observed, option: str = "--observations") -> None:
@@ -142,12 +161,14 @@ def run(args) -> int:
     if args.target is not None and args.observations is not None:
         raise CliError("--target and --observations exclude each other "
                        "(an observed reach has no known target)")
+    if args.observations is not None and (args.duration is not None or args.onset is not None):
+        raise CliError("--duration and --onset set the simulated reach's timing; an observed reach has its own")
     if args.particles < 20:
         raise CliError(f"--particles must be at least 20, got {args.particles}")
     target = target_index(*parse_target(args.target)) if args.target is not None else None
     observed = None
     if args.observations:
-        observed = read_frames_csv(args.observations, ("x", "y", "z"), scene.frames)
+        observed = read_frames_csv(args.observations, ("x", "y", "z"), max_recording_frames(scene))
     if observed is not None and tuple(scene.sites) != ("hand",):
         raise CliError(f"--observations holds the hand's x,y,z; this scene tracks {list(scene.sites)}")
     if observed is not None:
@@ -160,18 +181,19 @@ def run(args) -> int:
     torch.broadcast_shapes((1,), (1,))    # torch imports sympy on first use: an import, not inference
     if observed is None and target is None:
         target = int(np.random.default_rng(args.seed).integers(N_TARGETS))
-    result = plan_and_infer(scene, observed, target, args.seed, args.method, args.particles)
+    result = timed_plan_and_infer(scene, observed, target, args.seed, args.method, args.particles,
+                                  args.timing, args.duration, args.onset)
     probs, timing, observed = result["probs"], result["timing"], result["observed"]
     n_seen = int(np.isfinite(observed).all(-1).sum())
 
     if args.plot:
         from .plots import plot_summary
 
-        final = None if target is None else np.asarray(result["plans"][target].states)[-1, : scene.body.nq]
+        final = None if result["states"] is None else np.asarray(result["states"])[-1, : scene.body.nq]
         save_figure(plot_summary, args.plot, scene, probs, target, final_qpos=final)
 
     if args.json:
-        print_json(reach_record(scene, scene.hand_start(), probs, target, timing))
+        print_json(reach_record(scene, scene.hand_start(), probs, target, timing, result["timing_summary"]))
     else:
         print(_summary(scene, result, n_seen))
         if args.plot:

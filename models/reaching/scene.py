@@ -266,6 +266,28 @@ class ReachingScene(DiscreteGoals, JsonScene):
         p = np.full(N_TARGETS, 1.0 / N_TARGETS) if self.goal_prior is None else np.asarray(self.goal_prior)
         return torch.as_tensor(p, dtype=torch.float64)
 
+    def timing_grid(self, n_durations: int = 6, onset_step: int = 10):
+        """The grid of movement durations and onsets of the timed model
+        (:class:`ppl_ige.goals.timing.TimingGrid`): durations 0.35-1.6 s, onsets every
+        ``onset_step`` frames from 0 to 0.6 s, the duration prior log-normal around Fitts' law
+        (the scene's ``movement_time`` constants where it has them) for each target's distance
+        from the hand's start.
+        """
+        from ppl_ige.goals.timing import FittsPrior, TimingGrid
+
+        prior = FittsPrior() if self.movement_time is None else FittsPrior(**self.movement_time)
+        distance = np.linalg.norm(self.targets - self.hand_start(), axis=-1)
+        return TimingGrid.build(distance, self.body.dt, self.horizon, prior, n_durations=n_durations,
+                                onset_step=onset_step)
+
+    def timed_task(self, goal) -> ReachTask:
+        """The task planned at every duration of the timed model: reach ``goal`` and stop, with
+        no arrival frame of its own (the duration is the plan's horizon)."""
+        goal = torch.as_tensor(goal).long()
+        if ((goal < 0) | (goal >= N_TARGETS)).any():
+            raise ValueError("task: target indices are 0..15")
+        return ReachTask(self.sites[0], self.targets[goal.numpy()])
+
     def hand_start(self) -> np.ndarray:
         """The hand's position at the start pose, (3,)."""
         return self.sensor.observe(torch.as_tensor(self.start)).numpy()[:3]

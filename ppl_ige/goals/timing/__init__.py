@@ -1,0 +1,32 @@
+"""Goal inference when a movement's onset and duration are unknown (docs/architecture.md, "Timing").
+
+Every goal is planned at a grid of durations (:mod:`.plans`); a hypothesis (goal, duration,
+onset) is the hold at the start until its onset, the plan, and the hold at its end for as
+long as the recording lasts (:mod:`.hold`); one batched filter scores every hypothesis
+(:mod:`.tables`, :mod:`.likelihood`); :func:`timed_goal_model` is the Pyro program and
+:func:`fixed_timing` its fixed-timing lesion.
+"""
+
+from .data import timed_observations
+from .grid import FittsPrior, TimingGrid
+from .hold import Hold, hold_linearizations
+from .likelihood import TimedScores, timed_scores
+from .plans import TimedPlans, plan_timed, retimed_controls
+from .program import (
+    DURATION,
+    ONSET,
+    FixedTimingMessenger,
+    TimedPosterior,
+    fixed_timing,
+    timed_goal_model,
+    timed_posterior,
+    timing_summary,
+)
+from .tables import TimedTables, stationary_covariance
+
+__all__ = [
+    "FittsPrior", "TimingGrid", "Hold", "hold_linearizations", "TimedScores", "timed_scores", "TimedPlans",
+    "plan_timed", "retimed_controls", "timed_goal_model", "fixed_timing", "FixedTimingMessenger",
+    "timed_posterior", "TimedPosterior", "timing_summary", "DURATION", "ONSET", "TimedTables",
+    "stationary_covariance", "timed_observations",
+]
