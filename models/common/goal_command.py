@@ -20,8 +20,9 @@ def add_inference_options(p) -> None:
                    help="particles for --method importance or smc (default 20000)")
 
 
-TIMING_MODELS = ("free", "fixed")
-"""Timing models of a goal command: onset and duration inferred (free), or the fixed-timing lesion."""
+TIMING_MODELS = ("free", "fixed", "continuous")
+"""Timing models of a goal command: onset and duration inferred on a grid (free), the
+fixed-timing lesion, or inferred as continuous quantities (continuous: importance or SMC)."""
 MAX_RECORDING_S = 2.5
 """The longest recording a goal command reads, seconds: the timed model's filter tables grow
 with it (about 0.2 MB a frame on the reaching scene)."""
@@ -30,11 +31,13 @@ with it (about 0.2 MB a frame on the reaching scene)."""
 def add_timing_options(p, what: str = "movement") -> None:
     """``--timing``, and ``--duration``/``--onset`` of the simulated movement."""
     p.add_argument("--timing", choices=TIMING_MODELS, default="free",
-                   help=f"free (default): infer when the {what} starts and how long it takes, with the goal; "
-                        f"fixed: the lesion that assumes it starts at frame 0 and lasts the scene's frames")
+                   help=f"free (default): infer when the {what} starts and how long it takes, with the "
+                        f"goal, on a grid; fixed: the lesion that assumes it starts at frame 0 and lasts "
+                        f"the scene's frames; continuous: any duration and onset (needs --method importance "
+                        f"or smc)")
     p.add_argument("--duration", type=float, metavar="S",
-                   help=f"the simulated {what}'s duration, seconds (the nearest on the model's grid; default the "
-                        "scene's own)")
+                   help=f"the simulated {what}'s duration, seconds (the nearest on the model's grid; "
+                        "default the scene's own)")
     p.add_argument("--onset", type=float, metavar="S",
                    help=f"seconds at rest before the simulated {what} (default 0)")
 
@@ -44,10 +47,17 @@ def max_recording_frames(scene) -> int:
     return max(int(scene.frames), int(round(MAX_RECORDING_S / scene.body.dt)) + 1)
 
 
-def read_frames_csv(path: str, columns: tuple, frames: int, option: str = "--observations"):
+def recording_limit(scene) -> str:
+    """The :func:`read_frames_csv` limit message of a timed goal command."""
+    return f"the {{frames}} frames ({MAX_RECORDING_S:g} s of {scene.body.dt:g} s) a recording may have"
+
+
+def read_frames_csv(path: str, columns: tuple, frames: int, option: str = "--observations",
+                    limit: str = "the scene's {frames} frames"):
     """Read a CSV of observed frames: a header naming ``columns``, one row per frame, empty or
     NaN cells where tracking was lost. Returns an (n, len(columns)) float array, NaN where lost.
 
+    :param limit: what ``frames`` is, for the message (``{frames}`` is filled in).
     :raises CliError: unreadable file, wrong header, a row of the wrong length, a cell that is
         not a finite number, more rows than ``frames``, or no usable row.
     """
@@ -71,7 +81,7 @@ def read_frames_csv(path: str, columns: tuple, frames: int, option: str = "--obs
         raise CliError(f"{option} {path}: the header must be {want}, got {','.join(rows[0])}")
     body = rows[1:]
     if len(body) > frames:
-        raise CliError(f"{option} {path}: {len(body)} rows, more than the scene's {frames} frames")
+        raise CliError(f"{option} {path}: {len(body)} rows, more than {limit.format(frames=frames)}")
     out = np.full((len(body), len(columns)), np.nan)
     for i, r in enumerate(body):
         if len(r) != len(columns):
@@ -171,13 +181,14 @@ def simulated_timing(scene, grid, duration_s, onset_s) -> tuple[int, int, int]:
     frames = int(scene.frames) if onset + D + 1 <= scene.frames and duration_s is None and not onset \
         else max(int(scene.frames), onset + D + 1 + int(round(0.3 / dt)))
     if frames > max_recording_frames(scene):
-        raise CliError(f"--duration/--onset: {onset * dt:g} s at rest and {D * dt:g} s of movement make a recording "
-                       f"longer than {MAX_RECORDING_S:g} s")
+        raise CliError(f"--duration/--onset: {onset * dt:g} s at rest and {D * dt:g} s of movement make a "
+                       f"recording longer than {MAX_RECORDING_S:g} s")
     return j, onset, frames
 
 
-def timed_plan_and_infer(scene, observed=None, goal: int | None = None, seed: int = 0, method: str = "enumerate",
-                         particles: int = 20000, timing: str = "free", duration_s=None, onset_s=None) -> dict:
+def timed_plan_and_infer(scene, observed=None, goal: int | None = None, seed: int = 0,
+                         method: str = "enumerate", particles: int = 20000, timing: str = "free",
+                         duration_s=None, onset_s=None) -> dict:
     """:func:`plan_and_infer` with the timed model (``ppl_ige.goals.timing``): plan every goal at
     every duration of ``scene.timing_grid()``, simulate a movement (of ``duration_s`` after
     ``onset_s`` at rest) unless ``observed`` is given, and infer goal, duration and onset after
@@ -190,27 +201,49 @@ def timed_plan_and_infer(scene, observed=None, goal: int | None = None, seed: in
     import numpy as np
 
     import ppl_ige as ige
-    from ppl_ige.goals.timing import DURATION, ONSET, fixed_timing, plan_timed, timed_goal_model, timed_observations
-    from ppl_ige.goals.timing import timing_summary
+    from ppl_ige.goals.timing import (
+        DURATION,
+        ONSET,
+        PhaseTables,
+        continuous_timed_goal_model,
+        continuous_timing_summary,
+        fixed_timing,
+        plan_timed,
+        timed_goal_model,
+        timed_observations,
+        timing_summary,
+    )
 
     if timing not in TIMING_MODELS:
         raise CliError(f"--timing must be one of {TIMING_MODELS}, got {timing!r}")
+    if timing == "continuous" and method == "enumerate":
+        raise CliError("--timing continuous has continuous latents, which enumeration cannot list: use "
+                       "--method importance or --method smc")
     states = None
+    grid = scene.timing_grid()
+    if observed is None:
+        j, onset, frames = simulated_timing(scene, grid, duration_s, onset_s)   # bad options before any work
     with ige.handlers.cache():
         t0 = time.perf_counter()
-        grid = scene.timing_grid()
         timed = plan_timed(scene, grid)
         t_plan = time.perf_counter() - t0
         if observed is None:
-            j, onset, frames = simulated_timing(scene, grid, duration_s, onset_s)
             if goal is None:
                 goal = int(np.random.default_rng(seed).integers(scene.n_goals))
-            observed, states = timed_observations(scene, timed, goal, j, onset, frames, seed, return_states=True)
-        model = timed_goal_model if timing == "free" else fixed_timing(grid, timed_goal_model)
+            observed, states = timed_observations(scene, timed, goal, j, onset, frames, seed,
+                                                  return_states=True)
         t0 = time.perf_counter()
-        post = _posterior(model, (scene, observed, timed), method, particles, seed)
+        if timing == "continuous":
+            phase = PhaseTables(timed, scene.sensor, scene.motion_noise)
+            post = _posterior(continuous_timed_goal_model, (scene, observed, timed, phase), method, particles,
+                              seed)
+        else:
+            model = timed_goal_model if timing == "free" else fixed_timing(grid, timed_goal_model)
+            post = _posterior(model, (scene, observed, timed), method, particles, seed)
         probs = post.step_probs(scene.goal_name).numpy().astype(np.float64)
-        if timing == "free":
+        if timing == "continuous":
+            summary = continuous_timing_summary(post, grid)
+        elif timing == "free":
             summary = timing_summary(post.step_probs(DURATION)[-1], post.step_probs(ONSET)[-1], grid)
         else:
             d = np.eye(grid.n_durations)[grid.fixed_index]

@@ -19,7 +19,13 @@ timing_s {plan, infer}.
 from __future__ import annotations
 
 from ..cli import CliError, add_command
-from ..common.goal_command import leading_goals, settling_line, timed_plan_and_infer, timing_line
+from ..common.goal_command import (
+    add_inference_options,
+    leading_goals,
+    settling_line,
+    timed_plan_and_infer,
+    timing_line,
+)
 
 
 def register(subparsers) -> None:
@@ -30,12 +36,14 @@ def register(subparsers) -> None:
     p.add_argument("--scene", metavar="FILE.json", help="parking-lot scene file (default: the built-in lot)")
     p.add_argument("--spot", type=int, metavar="N",
                    help="spot of the simulated drive, from 0 (default: drawn with --seed)")
-    p.add_argument("--timing", choices=("free", "fixed"), default="free",
-                   help="free (default): infer how long the drive takes, with the spot; fixed: the lesion that "
-                        "assumes the scene's own duration")
+    add_inference_options(p)
+    p.add_argument("--timing", choices=("free", "fixed", "continuous"), default="free",
+                   help="free (default): infer how long the drive takes, with the spot, on a grid; fixed: "
+                        "the lesion that assumes the scene's own duration; continuous: any duration (needs "
+                        "--method importance or smc)")
     p.add_argument("--duration", type=float, metavar="S",
-                   help="the simulated drive's duration, seconds (the nearest on the model's grid; default the "
-                        "scene's own)")
+                   help="the simulated drive's duration, seconds (the nearest on the model's grid; "
+                        "default the scene's own)")
     p.set_defaults(func=run)
 
 
@@ -71,7 +79,10 @@ def run(args) -> int:
     spot = int(np.random.default_rng(args.seed).integers(scene.n_spots)) if args.spot is None else args.spot
 
     _ = scene.body, scene.sensor          # build the MuJoCo model and the kinematics before timing the plans
-    result = timed_plan_and_infer(scene, goal=spot, seed=args.seed, timing=args.timing, duration_s=args.duration)
+    if args.particles < 20:
+        raise CliError(f"--particles must be at least 20, got {args.particles}")
+    result = timed_plan_and_infer(scene, goal=spot, seed=args.seed, method=args.method,
+                                  particles=args.particles, timing=args.timing, duration_s=args.duration)
     probs = result["probs"]
 
     if args.plot:

@@ -35,6 +35,7 @@ from ..common.goal_command import (
     leading_goals,
     max_recording_frames,
     read_frames_csv,
+    recording_limit,
     settling_line,
     timed_plan_and_infer,
     timing_line,
@@ -162,13 +163,15 @@ def run(args) -> int:
         raise CliError("--target and --observations exclude each other "
                        "(an observed reach has no known target)")
     if args.observations is not None and (args.duration is not None or args.onset is not None):
-        raise CliError("--duration and --onset set the simulated reach's timing; an observed reach has its own")
+        raise CliError("--duration and --onset set the simulated reach's timing; an observed reach has "
+                       "its own")
     if args.particles < 20:
         raise CliError(f"--particles must be at least 20, got {args.particles}")
     target = target_index(*parse_target(args.target)) if args.target is not None else None
     observed = None
     if args.observations:
-        observed = read_frames_csv(args.observations, ("x", "y", "z"), max_recording_frames(scene))
+        observed = read_frames_csv(args.observations, ("x", "y", "z"), max_recording_frames(scene),
+                                   limit=recording_limit(scene))
     if observed is not None and tuple(scene.sites) != ("hand",):
         raise CliError(f"--observations holds the hand's x,y,z; this scene tracks {list(scene.sites)}")
     if observed is not None:

@@ -21,43 +21,99 @@ from .scene import N_TARGETS, ReachingScene, report_number, target_row_col
 if TYPE_CHECKING:
     import pandas as pd
 
-__all__ = ["run_experiment", "anova_row_side", "REPORT_ANOVA"]
+__all__ = ["run_experiment", "anova_row_side", "REPORT_ANOVA", "MODELS", "PACES"]
 
 REPORT_ANOVA = {"row": {"F": 12.53, "df": (3, 79), "p": "< 0.00001"},
                 "side": {"F": 4.44, "df": (1, 79), "p": "< 0.05"}}
 """The report's two-way ANOVA of the settling frame on row and side (its denominators as printed)."""
 
 
+MODELS = ("today", "free", "fixed")
+"""Inference models of :func:`run_experiment`: today's (plans of the scene's frames, the EKF
+from a known start), the timed model (onset and duration inferred), its fixed-timing lesion."""
+PACES = ("scene", "people")
+"""How :func:`run_experiment`'s reaches are made: by the scene's own plans (every reach lasts its
+frames from frame 0), or at people's pace (the grid duration with the most prior mass, nearest
+Fitts' law, for the target,
+after a rest drawn uniformly from 0 to 0.5 s, then a 0.3 s hold)."""
+
+
 def run_experiment(scene: ReachingScene, reaches_per_target: int = 5, seed: int = 0,
-                   method: str = "enumerate", targets=None,
-                   progress: bool = True) -> tuple[pd.DataFrame, dict]:
+                   method: str = "enumerate", targets=None, progress: bool = True,
+                   model: str = "today", pace: str = "scene") -> tuple[pd.DataFrame, dict]:
     """The report's experiment: noisy reaches to each target, inferred frame by frame.
 
+    :param method: ``"enumerate"`` (Pyro's enumeration of the model) or ``"online"`` (the
+        fast path); the same posteriors.
+    :param model: one of :data:`MODELS`; ``pace``: one of :data:`PACES`.
     :returns: a DataFrame (one row per trial: target, row, col, side, seed, settling frame,
-        final P(true), final MAP correct) and the per-trial posteriors {(target, rep): (n, 16)}.
+        final P(true), final MAP correct, frames, arrival_frame (the frame the reach ends:
+        the scene's last for ``pace="scene"``), duration_s and onset_s of the reach, and
+        log_evidence of the model) and the per-trial posteriors {(target, rep): (n, 16)}.
     """
+    import numpy as np
     import pandas as pd
+
+    from ppl_ige.goals.timing import (
+        fixed_timing,
+        plan_timed,
+        timed_goal_model,
+        timed_observations,
+        timed_posterior,
+    )
+    from ppl_ige.inference import enumerate as enumerate_model
 
     if method not in ("enumerate", "online"):
         raise ValueError(f"run_experiment: method must be 'enumerate' or 'online', got {method!r}")
+    if model not in MODELS:
+        raise ValueError(f"run_experiment: model must be one of {MODELS}, got {model!r}")
+    if pace not in PACES:
+        raise ValueError(f"run_experiment: pace must be one of {PACES}, got {pace!r}")
     targets = range(N_TARGETS) if targets is None else targets
     rows, posteriors = [], {}
+    dt = scene.body.dt
     with ige.handlers.cache():
         plans = plan_all_goals(scene)
+        timed = None
+        if model != "today" or pace == "people":
+            grid = scene.timing_grid()
+            timed = plan_timed(scene, grid)
         trials = [(g, r) for g in targets for r in range(reaches_per_target)]
         for g, r in tqdm(trials, desc="reaches", disable=not progress):
             trial_seed = seed * 100003 + g * 101 + r
-            y = synthetic_observations(scene, g, trial_seed, plans=plans)
-            if method == "enumerate":
-                probs = enumerated_posterior(scene, y).numpy()
+            if pace == "scene":
+                y = synthetic_observations(scene, g, trial_seed, plans=plans)
+                duration_s, onset_s, arrival = scene.horizon * dt, 0.0, scene.horizon
             else:
-                probs = online_posterior(scene, y, plans).numpy()
+                rng = np.random.default_rng([trial_seed, 1])
+                j = int(grid.duration_probs[g].argmax())            # the grid cell nearest Fitts' law
+                onset = int(rng.integers(0, int(round(0.5 / dt)) + 1))
+                D = grid.durations[j]
+                frames = onset + D + 1 + int(round(0.3 / dt))
+                y = timed_observations(scene, timed, g, j, onset, frames, trial_seed)
+                duration_s, onset_s, arrival = D * dt, onset * dt, onset + D
+            if model == "today":
+                if len(y) > scene.frames:
+                    raise ValueError(f"run_experiment: today's model reads at most {scene.frames} frames; "
+                                     f"a reach at people's pace has {len(y)} (use model='free' or 'fixed')")
+                probs = (enumerated_posterior(scene, y) if method == "enumerate"
+                         else online_posterior(scene, y, plans)).numpy()
+                log_evidence = float("nan")
+            elif method == "online":
+                post = timed_posterior(scene, y, timed, fixed=model == "fixed")
+                probs, log_evidence = post.goal.numpy(), float(post.log_evidence[-1])
+            else:
+                program = timed_goal_model if model == "free" else fixed_timing(timed.grid, timed_goal_model)
+                post = enumerate_model(program, scene, y, timed, max_plate_nesting=0)
+                probs, log_evidence = post.step_probs(scene.goal_name).numpy(), float(post.log_evidence)
             posteriors[(g, r)] = probs
             row, col = target_row_col(g)
             rows.append(dict(target=g, report_number=report_number(g), row=row, col=col,
                              side="left" if col < 2 else "right", rep=r, seed=trial_seed,
                              settling_frame=settling_frame(probs, g), final_p_true=float(probs[-1, g]),
-                             final_correct=bool(probs[-1].argmax() == g)))
+                             final_correct=bool(probs[-1].argmax() == g), frames=len(y),
+                             arrival_frame=arrival,
+                             duration_s=duration_s, onset_s=onset_s, log_evidence=log_evidence))
     return pd.DataFrame(rows), posteriors
 
 

@@ -30,8 +30,9 @@ def minimum_jerk_path(start, target, duration_s: float, onset_s: float, frames: 
     return start + (target - start) * (10 * tau**3 - 15 * tau**4 + 6 * tau**5)
 
 
-def minimum_jerk_reach(start, target, duration_s: float, onset_s: float, hold_s: float, dt: float,
-                       noise_std: float, seed) -> tuple[np.ndarray, int]:
+def minimum_jerk_reach(
+    start, target, duration_s: float, onset_s: float, hold_s: float, dt: float, noise_std: float, seed
+) -> tuple[np.ndarray, int]:
     """A recorded minimum-jerk reach: rest, move, hold the target ``hold_s`` seconds, seen with
     Gaussian noise of ``noise_std`` metres on each coordinate.
 

@@ -184,8 +184,8 @@ def run_user_model(args, scene) -> int:
     if args.particles < 20:
         raise CliError(f"--particles must be at least 20, got {args.particles}")
     if args.duration is not None or args.onset is not None or args.timing == "fixed":
-        raise CliError("--timing, --duration and --onset are for the built-in arm and its scene files: a user's "
-                       "model (--mjcf) keeps the fixed timing")
+        raise CliError("--timing, --duration and --onset are for the built-in arm and its scene files: a "
+                       "user's model (--mjcf) keeps the fixed timing")
     try:
         _ = scene.body, scene.sensor      # load and compile the model, build its kinematics
     except ValueError as e:

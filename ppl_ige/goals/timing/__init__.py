@@ -4,9 +4,18 @@ Every goal is planned at a grid of durations (:mod:`.plans`); a hypothesis (goal
 onset) is the hold at the start until its onset, the plan, and the hold at its end for as
 long as the recording lasts (:mod:`.hold`); one batched filter scores every hypothesis
 (:mod:`.tables`, :mod:`.likelihood`); :func:`timed_goal_model` is the Pyro program and
-:func:`fixed_timing` its fixed-timing lesion.
+:func:`fixed_timing` its fixed-timing lesion; :func:`continuous_timed_goal_model` takes
+any duration and onset (for importance sampling and SMC, :mod:`.continuous`).
 """
 
+from .continuous import (
+    DURATION_S,
+    ONSET_S,
+    PhaseTables,
+    continuous_scores,
+    continuous_timed_goal_model,
+    continuous_timing_summary,
+)
 from .data import timed_observations
 from .grid import FittsPrior, TimingGrid
 from .hold import Hold, hold_linearizations
@@ -25,8 +34,30 @@ from .program import (
 from .tables import TimedTables, stationary_covariance
 
 __all__ = [
-    "FittsPrior", "TimingGrid", "Hold", "hold_linearizations", "TimedScores", "timed_scores", "TimedPlans",
-    "plan_timed", "retimed_controls", "timed_goal_model", "fixed_timing", "FixedTimingMessenger",
-    "timed_posterior", "TimedPosterior", "timing_summary", "DURATION", "ONSET", "TimedTables",
-    "stationary_covariance", "timed_observations",
+    "FittsPrior",
+    "TimingGrid",
+    "Hold",
+    "hold_linearizations",
+    "TimedScores",
+    "timed_scores",
+    "TimedPlans",
+    "plan_timed",
+    "retimed_controls",
+    "timed_goal_model",
+    "fixed_timing",
+    "FixedTimingMessenger",
+    "timed_posterior",
+    "TimedPosterior",
+    "timing_summary",
+    "DURATION",
+    "ONSET",
+    "TimedTables",
+    "stationary_covariance",
+    "timed_observations",
+    "PhaseTables",
+    "continuous_scores",
+    "continuous_timed_goal_model",
+    "continuous_timing_summary",
+    "DURATION_S",
+    "ONSET_S",
 ]

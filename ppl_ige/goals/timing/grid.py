@@ -68,6 +68,9 @@ class TimingGrid:
     :param dt: seconds per frame.
     :param fixed_duration: the duration (frames) of the fixed-timing lesion: the scene's own
         horizon, which is on the grid.
+    :param mean_times: (K,) each goal's prior median duration, seconds (the continuous model's
+        log-normal, :mod:`.continuous`); None where the grid was given by hand.
+    :param log_std: that log-normal's ``σ``.
     """
 
     durations: tuple
@@ -75,11 +78,15 @@ class TimingGrid:
     duration_probs: np.ndarray
     dt: float
     fixed_duration: int
+    mean_times: tuple | None = None
+    log_std: float | None = None
 
     def __post_init__(self):
         d, o = np.asarray(self.durations), np.asarray(self.onsets)
         if d.ndim != 1 or len(d) == 0 or (d < 1).any() or (np.diff(d) <= 0).any():
-            raise ValueError(f"TimingGrid: durations must be increasing frame counts >= 1, got {self.durations}")
+            raise ValueError(
+                f"TimingGrid: durations must be increasing frame counts >= 1, got {self.durations}"
+            )
         if o.ndim != 1 or len(o) == 0 or (o < 0).any() or (np.diff(o) <= 0).any():
             raise ValueError(f"TimingGrid: onsets must be increasing frame counts >= 0, got {self.onsets}")
         p = np.asarray(self.duration_probs, dtype=float)
@@ -89,9 +96,18 @@ class TimingGrid:
             raise ValueError(f"TimingGrid: the fixed duration {self.fixed_duration} is not on the grid")
 
     @classmethod
-    def build(cls, distances, dt: float, fixed_duration: int, prior: FittsPrior = FittsPrior(),
-              min_duration_s: float = 0.35, max_duration_s: float = 1.6, n_durations: int = 7,
-              max_onset_s: float = 0.6, onset_step: int = 5) -> "TimingGrid":
+    def build(
+        cls,
+        distances,
+        dt: float,
+        fixed_duration: int,
+        prior: FittsPrior = FittsPrior(),
+        min_duration_s: float = 0.35,
+        max_duration_s: float = 1.6,
+        n_durations: int = 7,
+        max_onset_s: float = 0.6,
+        onset_step: int = 5,
+    ) -> "TimingGrid":
         """A grid for goals at ``distances``: ``n_durations`` geometrically spaced durations from
         ``min_duration_s`` to ``max_duration_s`` (the one nearest ``fixed_duration`` replaced by
         it, so the fixed-timing lesion is on the grid) and onsets every ``onset_step`` frames
@@ -102,18 +118,29 @@ class TimingGrid:
         :param fixed_duration: the scene's own plan length in frames.
         """
         if not (dt > 0 and min_duration_s > 0 and max_duration_s > min_duration_s and n_durations >= 2):
-            raise ValueError("TimingGrid.build: needs dt > 0 and 0 < min_duration_s < max_duration_s, "
-                             "n_durations >= 2")
+            raise ValueError(
+                "TimingGrid.build: needs dt > 0 and 0 < min_duration_s < max_duration_s, n_durations >= 2"
+            )
         if onset_step < 1 or max_onset_s < 0:
             raise ValueError("TimingGrid.build: onset_step >= 1 frame and max_onset_s >= 0")
-        frames = np.unique(np.rint(np.geomspace(min_duration_s, max_duration_s, n_durations) / dt).astype(int))
+        frames = np.unique(
+            np.rint(np.geomspace(min_duration_s, max_duration_s, n_durations) / dt).astype(int)
+        )
         frames = np.maximum(frames, 1)
         frames[np.argmin(np.abs(np.log(frames / fixed_duration)))] = fixed_duration
         frames = np.unique(frames)
         onsets = np.arange(0, int(round(max_onset_s / dt)) + 1, int(onset_step))
-        probs = cls.lognormal_cells(frames * dt, prior.mean_time(distances), prior.log_std)
-        return cls(tuple(int(f) for f in frames), tuple(int(o) for o in onsets), probs, float(dt),
-                   int(fixed_duration))
+        means = prior.mean_time(distances)
+        probs = cls.lognormal_cells(frames * dt, means, prior.log_std)
+        return cls(
+            tuple(int(f) for f in frames),
+            tuple(int(o) for o in onsets),
+            probs,
+            float(dt),
+            int(fixed_duration),
+            tuple(float(v) for v in means),
+            float(prior.log_std),
+        )
 
     @staticmethod
     def lognormal_cells(times, means, log_std) -> np.ndarray:

@@ -55,13 +55,26 @@ class Hold:
     iterations: int
 
     def __getitem__(self, index) -> "Hold":
-        return Hold(self.states[index], self.controls[index], self.A[index], self.B[index],
-                    self.gains[index], self.iterations)
+        return Hold(
+            self.states[index],
+            self.controls[index],
+            self.A[index],
+            self.B[index],
+            self.gains[index],
+            self.iterations,
+        )
 
 
-def hold_linearizations(body, qpos, sensor, position_std: float = HOLD_POSITION_STD,
-                        velocity_std: float = HOLD_VELOCITY_STD, posture_std: float = HOLD_POSTURE_STD, tol: float = 1e-10,
-                        max_iterations: int = 20000) -> Hold:
+def hold_linearizations(
+    body,
+    qpos,
+    sensor,
+    position_std: float = HOLD_POSITION_STD,
+    velocity_std: float = HOLD_VELOCITY_STD,
+    posture_std: float = HOLD_POSTURE_STD,
+    tol: float = 1e-10,
+    max_iterations: int = 20000,
+) -> Hold:
     """The held closed loop at each pose of ``qpos`` (module docstring).
 
     :param body: a :class:`~ppl_ige.physics.world.Body`.
@@ -73,19 +86,21 @@ def hold_linearizations(body, qpos, sensor, position_std: float = HOLD_POSITION_
     :returns: the :class:`Hold`.
     """
     if not (position_std > 0 and velocity_std > 0 and posture_std > 0):
-        raise ValueError(f"hold: position_std, velocity_std and posture_std must be > 0, got "
-                         f"{position_std}, {velocity_std}, {posture_std}")
+        raise ValueError(
+            f"hold: position_std, velocity_std and posture_std must be > 0, got "
+            f"{position_std}, {velocity_std}, {posture_std}"
+        )
     q = np.atleast_2d(np.asarray(qpos, dtype=float))
     N = q.shape[0]
     X = np.concatenate([q, np.zeros((N, body.nx - body.nq))], axis=1)
     U = np.zeros((N, body.nu)) if body.gravity_compensated else body.gravity_compensation(q)
     A, B = body.linearize(X[:, None, :], U[:, None, :])
     A, B = A[:, 0], B[:, 0]
-    H = np.asarray(sensor.jacobian(X), dtype=float)                                # (N, m, ndx)
+    H = np.asarray(sensor.jacobian(X), dtype=float)  # (N, m, ndx)
     ndx, nv = A.shape[-1], body.nv
     Q = H.swapaxes(-1, -2) @ H / position_std**2
     Q[:, :nv, :nv] += np.eye(nv) / posture_std**2
-    Q[:, nv: 2 * nv, nv: 2 * nv] += np.eye(nv) / velocity_std**2
+    Q[:, nv : 2 * nv, nv : 2 * nv] += np.eye(nv) / velocity_std**2
     s = np.stack([control_scales(body.model, qi, max(body.horizon * body.dt, body.dt)) for qi in q])
     R = np.eye(body.nu)[None] / s[:, :, None] ** 2
     K = np.empty((N, body.nu, ndx))

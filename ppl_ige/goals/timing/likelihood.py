@@ -104,18 +104,18 @@ def _all_seen(timed, tables, y, predictive):
     steps = n - o_min
     ypad = np.concatenate([y, np.zeros((int(onsets.max()) + 1, m))])
     O = len(onsets)
-    Ys = ypad[onsets[None, :] + np.arange(steps)[:, None]]                      # (steps, O, m)
-    V = np.empty((steps, K, J, O, nd + m))                                     # [δ̂_s, y_{o+s} - ȳ_s]
+    Ys = ypad[onsets[None, :] + np.arange(steps)[:, None]]  # (steps, O, m)
+    V = np.empty((steps, K, J, O, nd + m))  # [δ̂_s, y_{o+s} - ȳ_s]
     np.subtract(Ys[:, None, None], tables.ybar_by_step[:steps, :, :, None, :], out=V[..., nd:])
     V[0, ..., :nd] = delta_at[np.minimum(onsets, n)][None, None]
-    out = np.empty((steps, K, J, O, m + nd))                                   # [z_s, δ̂_{s+1}]
+    out = np.empty((steps, K, J, O, m + nd))  # [z_s, δ̂_{s+1}]
     Mt = tables.Mt_by_step
     for s in range(steps):
         np.matmul(V[s], Mt[s], out=out[s])
         if s + 1 < steps:
             V[s + 1, ..., :nd] = out[s, ..., m:]
     z = out[..., :m]
-    ll = (-0.5 * np.einsum("skjoi,skjoi->kjos", z, z) - tables.logdet[:, :, :steps, None].swapaxes(2, 3))
+    ll = -0.5 * np.einsum("skjoi,skjoi->kjos", z, z) - tables.logdet[:, :, :steps, None].swapaxes(2, 3)
     z_all = z.transpose(1, 2, 3, 0, 4) if predictive else None
     ll -= tables.log_norm
     ll_abs = _absolute(onsets, n, rest_ll, ll)
@@ -128,7 +128,9 @@ def _all_seen(timed, tables, y, predictive):
     if rest_mean is not None:
         before = (np.arange(n)[None, :] < onsets[:, None])[None, None, :, :, None]
         means = np.where(before, rest_mean[None, None, None], means)
-    return TimedScores(torch.from_numpy(ll_abs), torch.from_numpy(means), torch.from_numpy(np.ascontiguousarray(L_abs)))
+    return TimedScores(
+        torch.from_numpy(ll_abs), torch.from_numpy(means), torch.from_numpy(np.ascontiguousarray(L_abs))
+    )
 
 
 def _with_lost(timed, src, y, seen, predictive):
@@ -172,14 +174,16 @@ def _with_lost(timed, src, y, seen, predictive):
         for s in range(steps):
             yb, H, F, Q = src.step(j, s)
             yb, H, F, Q = yb[:, None], H[:, None], F[:, None], Q[:, None]
-            ok = seenpad[onsets + s][None, :]                                  # (1, O)
+            ok = seenpad[onsets + s][None, :]  # (1, O)
             HP = H @ P
             S = HP @ H.swapaxes(-1, -2) + R
             L = np.linalg.cholesky(0.5 * (S + S.swapaxes(-1, -2)))
             mean = yb + (H @ d[..., None])[..., 0]
             Linv = np.linalg.inv(L)
             z = (Linv @ (ypad[onsets + s][None] - mean)[..., None])[..., 0]
-            ll[:, j, :, s] = np.where(ok, _gauss(z, np.log(np.diagonal(L, axis1=-2, axis2=-1)).sum(-1), m), 0.0)
+            ll[:, j, :, s] = np.where(
+                ok, _gauss(z, np.log(np.diagonal(L, axis1=-2, axis2=-1)).sum(-1), m), 0.0
+            )
             if predictive:
                 means[:, j, :, s], Ls[:, j, :, s] = mean, L
             W = Linv @ HP
@@ -191,5 +195,8 @@ def _with_lost(timed, src, y, seen, predictive):
     ll_abs = _absolute(onsets, n, rest_ll, ll)
     if not predictive:
         return TimedScores(torch.from_numpy(ll_abs), None, None)
-    return TimedScores(torch.from_numpy(ll_abs), torch.from_numpy(_absolute(onsets, n, rest_mean, means)),
-                       torch.from_numpy(np.ascontiguousarray(_absolute(onsets, n, rest_L, Ls))))
+    return TimedScores(
+        torch.from_numpy(ll_abs),
+        torch.from_numpy(_absolute(onsets, n, rest_mean, means)),
+        torch.from_numpy(np.ascontiguousarray(_absolute(onsets, n, rest_L, Ls))),
+    )

@@ -2,9 +2,11 @@
 
 For a grid of durations ``D_1 < ... < D_J`` (frames) every goal is planned by iLQG with
 horizon ``D_j`` (``ige.plan``, so ``ige.handlers.cache`` memoizes each). The scene's own
-plans (its horizon, the fixed-timing model's) come first; every other duration starts from
-them re-timed, ``u_D(s) = u_T(s T / D)`` (linear interpolation in time), so iLQG begins
-from a movement of the right shape. Around a plan, the movement hypothesis
+plans (its horizon, the fixed-timing model's) come first; the other durations follow in
+order of their distance from it, each starting from the nearest duration already planned,
+re-timed, ``u_D(s) = u_P(s P / D)`` (linear interpolation in time), so iLQG begins from a
+movement of the right shape (a 0.4 s plan stretched to 1.6 s is a poor start: on a 40-frame
+scene it left one target 22 cm short). Around a plan, the movement hypothesis
 ``(goal, D, onset o)`` in absolute frames t is
 
     t < o:          the hold at the start pose (:mod:`.hold`),
@@ -108,7 +110,12 @@ class TimedPlans:
             if t == frames - 1:
                 break
             if s < 0:
-                U[t], K[t], A[t], B[t] = self.rest.controls[0], self.rest.gains[0], self.rest.A[0], self.rest.B[0]
+                U[t], K[t], A[t], B[t] = (
+                    self.rest.controls[0],
+                    self.rest.gains[0],
+                    self.rest.A[0],
+                    self.rest.B[0],
+                )
             elif s < D:
                 U[t], K[t] = plan.controls[goal, s], plan.gains[goal, s]
                 A[t], B[t] = plan.A[goal, s], plan.B[goal, s]
@@ -140,28 +147,34 @@ def plan_timed(scene, grid: TimingGrid, progress: bool = False) -> TimedPlans:
     """
     body = scene.body
     if grid.fixed_duration != body.horizon:
-        raise ValueError(f"plan_timed: the grid's fixed duration {grid.fixed_duration} is not the scene's "
-                         f"horizon {body.horizon}")
+        raise ValueError(
+            f"plan_timed: the grid's fixed duration {grid.fixed_duration} is not the scene's "
+            f"horizon {body.horizon}"
+        )
     if grid.duration_probs.shape[0] != scene.n_goals:
-        raise ValueError(f"plan_timed: the grid's duration prior has {grid.duration_probs.shape[0]} goals, "
-                         f"the scene {scene.n_goals}")
+        raise ValueError(
+            f"plan_timed: the grid's duration prior has {grid.duration_probs.shape[0]} goals, "
+            f"the scene {scene.n_goals}"
+        )
     goals = torch.arange(scene.n_goals)
     base = scene.plan(goals)
     task = scene.timed_task(goals) if hasattr(scene, "timed_task") else scene.task(goals)
     options = {k: v for k, v in scene.plan_options.items() if k not in ("warm_start", "horizon")}
-    plans = []
-    for D in tqdm(grid.durations, desc="plans per duration", disable=not progress):
-        if D == grid.fixed_duration:
-            plans.append(base)
-            continue
-        warm = retimed_controls(base.controls, D)
-        plans.append(ige.plan(body, task, horizon=D, warm_start=warm, **options))
+    planned = {grid.fixed_duration: base}
+    order = sorted(grid.durations, key=lambda D: abs(np.log(D / grid.fixed_duration)))
+    for D in tqdm(order[1:], desc="plans per duration", disable=not progress):
+        near = min(planned, key=lambda P: abs(np.log(D / P)))  # the nearest planned duration
+        warm = retimed_controls(planned[near].controls, D)
+        planned[D] = ige.plan(body, task, horizon=D, warm_start=warm, **options)
+    plans = [planned[D] for D in grid.durations]
     start = np.asarray(scene.start, dtype=float)
-    at_rest = np.allclose(start[body.nq:], 0.0)
+    at_rest = np.allclose(start[body.nq :], 0.0)
     if not at_rest and grid.onsets != (0,):
-        raise ValueError("plan_timed: the scene does not start at rest (its velocities are not zero), so it "
-                         "has no onset to infer: use a grid whose only onset is 0")
+        raise ValueError(
+            "plan_timed: the scene does not start at rest (its velocities are not zero), so it "
+            "has no onset to infer: use a grid whose only onset is 0"
+        )
     rest = hold_linearizations(body, start[None, : body.nq], scene.sensor) if at_rest else None
-    finals = np.stack([p.states[:, -1, : body.nq] for p in plans], axis=1)          # (K, J, nq)
+    finals = np.stack([p.states[:, -1, : body.nq] for p in plans], axis=1)  # (K, J, nq)
     holds = hold_linearizations(body, finals.reshape(-1, body.nq), scene.sensor)
     return TimedPlans(grid, plans, rest, holds, start, float(body.dt))

@@ -29,8 +29,16 @@ from ppl_ige.distributions import as_observations
 
 from .likelihood import timed_scores
 
-__all__ = ["timed_goal_model", "fixed_timing", "FixedTimingMessenger", "timed_posterior", "TimedPosterior",
-           "timing_summary", "DURATION", "ONSET"]
+__all__ = [
+    "timed_goal_model",
+    "fixed_timing",
+    "FixedTimingMessenger",
+    "timed_posterior",
+    "TimedPosterior",
+    "timing_summary",
+    "DURATION",
+    "ONSET",
+]
 
 DURATION = "duration"
 """The duration's sample site (an index into the grid's durations)."""
@@ -57,9 +65,11 @@ def timed_goal_model(scene, observed, timed):
     tril = scores.scale_trils[goal, duration, onset]
     for t in range(y.shape[0]):
         with poutine.mask(mask=seen[t]):
-            pyro.sample(f"{scene.observation_name}_{t}",
-                        dist.MultivariateNormal(loc[..., t, :], scale_tril=tril[..., t, :, :], validate_args=False),
-                        obs=y[t])
+            pyro.sample(
+                f"{scene.observation_name}_{t}",
+                dist.MultivariateNormal(loc[..., t, :], scale_tril=tril[..., t, :, :], validate_args=False),
+                obs=y[t],
+            )
     return goal, duration, onset
 
 
@@ -124,11 +134,10 @@ def timed_posterior(scene, observed, timed, fixed: bool = False) -> TimedPosteri
         prior = prior + keep
     else:
         prior = prior + grid.duration_log_probs()[:, :, None] + grid.onset_log_probs()[None, None, :]
-    joint = prior[..., None] + ll.cumsum(-1)                                        # (K, J, O, n)
+    joint = prior[..., None] + ll.cumsum(-1)  # (K, J, O, n)
     evidence = torch.logsumexp(joint.reshape(-1, n), 0)
     post = torch.exp(joint - evidence)
-    return TimedPosterior(post.sum((1, 2)).T, post.sum((0, 2)).T, post.sum((0, 1)).T, evidence,
-                          post[..., -1])
+    return TimedPosterior(post.sum((1, 2)).T, post.sum((0, 2)).T, post.sum((0, 1)).T, evidence, post[..., -1])
 
 
 def timing_summary(duration_probs, onset_probs, grid, level: float = 0.9, model: str = "free") -> dict:
@@ -152,5 +161,11 @@ def timing_summary(duration_probs, onset_probs, grid, level: float = 0.9, model:
         return {"mean": float(p @ values / p.sum()), "interval": [float(lo), float(hi)]}
 
     d, o = summary(duration_probs, dur_s), summary(onset_probs, on_s)
-    return {"model": model, "duration_s": d, "onset_s": o, "arrival_s": {"mean": d["mean"] + o["mean"]},
-            "level": level, "grid": {"durations_s": dur_s.tolist(), "onsets_s": on_s.tolist()}}
+    return {
+        "model": model,
+        "duration_s": d,
+        "onset_s": o,
+        "arrival_s": {"mean": d["mean"] + o["mean"]},
+        "level": level,
+        "grid": {"durations_s": dur_s.tolist(), "onsets_s": on_s.tolist()},
+    }

@@ -124,8 +124,8 @@ class TimedTables:
     Attributes (float64 numpy): ``Mt`` (K, J, S, ndx + m, m + ndx) the transposed fused
     matrices (``v @ Mt = [z, δ̂_next]``), ``ybar`` (K, J, S, m), ``L`` (K, J, S, m, m),
     ``logdet`` (K, J, S) ``Σ log diag L``; ``Mt_by_step`` and ``ybar_by_step`` the same with
-    the step axis first (contiguous per step, for the filter's loop); for the start hold ``rest_Mt``, ``rest_y``,
-    ``rest_L``, ``rest_logdet``; ``source`` the :class:`StepSource`.
+    the step axis first (contiguous per step, for the filter's loop); for the start hold
+    ``rest_Mt``, ``rest_y``, ``rest_L``, ``rest_logdet``; ``source`` the :class:`StepSource`.
     """
 
     def __init__(self, timed, sensor, noise, frames: int):
@@ -158,12 +158,12 @@ class TimedTables:
         S = HP @ H.swapaxes(-1, -2) + R
         L = np.linalg.cholesky(0.5 * (S + S.swapaxes(-1, -2)))
         Linv = np.linalg.inv(L)
-        W = Linv @ HP                                                    # L⁻¹ H P
-        G = W.swapaxes(-1, -2) @ Linv                                    # P Hᵀ S⁻¹
+        W = Linv @ HP  # L⁻¹ H P
+        G = W.swapaxes(-1, -2) @ Linv  # P Hᵀ S⁻¹
         I = np.eye(P.shape[-1])
         FG = F @ G
-        top = np.concatenate([-(Linv @ H), Linv], axis=-1)               # z
-        bottom = np.concatenate([F @ (I - G @ H), FG], axis=-1)          # δ̂ next
+        top = np.concatenate([-(Linv @ H), Linv], axis=-1)  # z
+        bottom = np.concatenate([F @ (I - G @ H), FG], axis=-1)  # δ̂ next
         Mt = np.concatenate([top, bottom], axis=-2).swapaxes(-1, -2)
         Pn = F @ (P - W.swapaxes(-1, -2) @ W) @ F.swapaxes(-1, -2) + Q
         return Mt, L, 0.5 * (Pn + Pn.swapaxes(-1, -2))

@@ -8,7 +8,9 @@ import sys
 import numpy as np
 import pytest
 
+import ppl_ige as ige
 from ppl_ige import goals as G
+from ppl_ige.goals.timing import plan_timed, timed_posterior
 from ppl_ige.models import reaching as R
 from ppl_ige.models.cli import main
 
@@ -60,7 +62,9 @@ def test_observations_csv_prefix_with_lost_frames(capsys, scene_file, tmp_path):
     assert post.shape == (15, 16)
     np.testing.assert_allclose(post[3], post[2], atol=1e-12)            # lost frames change nothing
     np.testing.assert_allclose(post[7], post[6], atol=1e-12)
-    expected = G.online_posterior(scene, np.round(y, 6)).numpy()
+    with ige.handlers.cache():
+        timed = plan_timed(scene, scene.timing_grid())
+        expected = timed_posterior(scene, np.round(y, 6), timed).goal.numpy()
     np.testing.assert_allclose(post, expected, atol=1e-8)
 
 
@@ -103,7 +107,7 @@ def test_bad_arguments(capsys, argv, message):
     ("word.csv", "x,y,z\n0.1,abc,0.2\n", "not a number"),
     ("short.csv", "x,y,z\n0.1,0.2\n", "has 2 cells"),
     ("inf.csv", "x,y,z\n0.1,inf,0.2\n", "not finite"),
-    ("long.csv", "x,y,z\n" + "0.1,0.2,0.8\n" * (FRAMES + 1), "more than the scene's 40 frames"),
+    ("long.csv", "x,y,z\n" + "0.1,0.2,0.8\n" * 252, "252 rows, more than the 251 frames (2.5 s of 0.01 s)"),
 ])
 def test_bad_observation_files(capsys, scene_file, tmp_path, name, text, message):
     path = _write(tmp_path, name, text)
