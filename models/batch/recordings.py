@@ -55,12 +55,19 @@ def observation_columns(scene) -> tuple[str, ...]:
     return tuple(f"{s}_{a}" for s in sites for a in "xyz")
 
 
-def plan_store(description: tuple[str, str]) -> dict:
-    """The cache store of a scene's plans to every goal and their EKF precomputation.
+TIMED_KINDS = ("reach", "park")
+"""The scene kinds with a timed model (``timing_grid``); a user's MJCF model keeps the fixed timing."""
+
+
+def plan_store(description: tuple[str, str], timing: str | None = None) -> dict:
+    """The cache store of a scene's plans to every goal and their EKF precomputation; with
+    ``timing`` (``"free"`` or ``"fixed"``, the scene kinds of :data:`TIMED_KINDS`), the timed
+    model's plans instead, ``{"timed": TimedPlans}``, with the filter's tables for the longest
+    recording.
 
     The precomputation (the filter's gains and predicted covariances, independent of what is
-    observed) is made by scoring one frame at the start pose; every recording of the scene
-    then reuses it.
+    observed) is made by scoring one frame at the start pose, or by building the timed tables;
+    every recording of the scene then reuses it.
 
     :returns: a dict for ``ige.handlers.cache(store=...)``.
     """
@@ -70,6 +77,16 @@ def plan_store(description: tuple[str, str]) -> dict:
     from ppl_ige.goals import enumerated_posterior, plan_all_goals
 
     scene = scene_from_description(description)
+    if timing is not None:
+        from ppl_ige.goals.timing import plan_timed
+
+        from ..common.goal_command import max_recording_frames
+
+        with ige.handlers.cache():
+            timed = plan_timed(scene, scene.timing_grid())
+        timed.tables(scene.sensor, scene.motion_noise, max_recording_frames(scene))
+        timed.table_builds = 0
+        return {"timed": timed}
     with ige.handlers.cache() as c:
         plans = plan_all_goals(scene)
         start = scene.sensor.observe(torch.as_tensor(np.asarray(plans.states)[0, :1]))      # (1, m)
@@ -78,7 +95,7 @@ def plan_store(description: tuple[str, str]) -> dict:
 
 
 def score_recording(description: tuple[str, str], path: str, plans: dict, *, seed: int,
-                    method: str = "enumerate", particles: int = 20000) -> dict:
+                    method: str = "enumerate", particles: int = 20000, timing: str | None = None) -> dict:
     """``P(goal | frames 0..t)`` of one recorded CSV.
 
     :param description: the scene (:func:`scene_description`).
@@ -86,19 +103,43 @@ def score_recording(description: tuple[str, str], path: str, plans: dict, *, see
     :param plans: the run's :func:`plan_store` (this process's copy; the EKF's entries a
         method adds are kept for the next recording).
     :param seed: the item's seed (importance sampling and SMC).
+    :param timing: None (the scene's fixed plans), or ``"free"``/``"fixed"``: the timed model or
+        its lesion, on ``plans``' timed plans (:func:`plan_store` with the same ``timing``); a
+        recording may then run to 2.5 s.
     :returns: ``{"probs": (n, K) float64, "frames_seen": int, "cache": the cache's counts by
-        type}`` (a plan computed here, not read from ``plans``, shows as a miss).
+        type}`` (a plan computed here, not read from ``plans``, shows as a miss; with ``timing``,
+        ``{"timed_tables": {"built": n}}``, 0 when the shared tables served).
     :raises ppl_ige.models.cli.CliError: a file that cannot be read as a recording of the scene.
     """
     import ppl_ige as ige
 
-    from ..common.goal_command import posterior_by_method, read_frames_csv
+    from ..common.goal_command import (
+        max_recording_frames,
+        posterior_by_method,
+        read_frames_csv,
+        recording_limit,
+        timed_posterior_by_method,
+    )
     from ..reaching.command import check_reach_distance
 
     scene = scene_from_description(description)
-    observed = read_frames_csv(path, observation_columns(scene), scene.frames, option="recording")
+    if timing is not None:
+        if "timed" not in plans:
+            raise ValueError("score_recording: timing needs the timed plans (plan_store(description, timing))")
+        observed = read_frames_csv(path, observation_columns(scene), max_recording_frames(scene),
+                                   option="recording", limit=recording_limit(scene))
+    else:
+        observed = read_frames_csv(path, observation_columns(scene), scene.frames, option="recording")
     if description[0] == "reach":
         check_reach_distance(scene, observed, "recording")
+    if timing is not None:
+        timed = plans["timed"]
+        before = timed.table_builds
+        post = timed_posterior_by_method(scene, observed, timed, timing, method, particles, seed)
+        probs = post.step_probs(scene.goal_name).numpy().astype(np.float64)
+        return {"probs": probs / probs.sum(-1, keepdims=True),
+                "frames_seen": int(np.isfinite(observed).all(-1).sum()),
+                "cache": {"timed_tables": {"built": timed.table_builds - before}}}
     with ige.handlers.cache(store=plans) as c:
         probs = posterior_by_method(scene, observed, method, particles, seed).numpy().astype(np.float64)
     return {"probs": probs / probs.sum(-1, keepdims=True),

@@ -5,8 +5,9 @@ arm's hand; ``centre_x,centre_y,centre_z,front_x,front_y,front_z`` for the car's
 points), one row per frame, metres in the scene's frame, empty or NaN cells where tracking
 was lost. The plans to every goal are computed once per run (not per recording) and
 shared by the workers; every recording's posterior ``P(goal | frames 0..t)`` is the
-``reach`` command's. A file that cannot be scored gets a row with its ``error`` and the
-rest still run.
+``reach`` command's (the timed model by default, ``--timing fixed`` its fixed-timing
+lesion, as ``reach --timing``). A file that cannot be scored gets a row with its ``error`` and
+the rest still run.
 """
 
 from __future__ import annotations
@@ -41,6 +42,10 @@ def register_batch(subparsers, add_command) -> None:
         p.add_argument("--per-frame", metavar="FILE.csv",
                        help="also write the long table: file, frame, goal, p (every frame's posterior)")
         add_inference_options(p)
+        p.add_argument("--timing", choices=("free", "fixed"), default="free",
+                       help="free (default): the timed model, as reach and park use it (onset and duration "
+                            "inferred; recordings up to 2.5 s); fixed: its fixed-timing lesion. A --scene with "
+                            "your own MJCF model keeps the fixed timing of its plans")
         add_run_options(p, "the summary table: one row per recording")
         p.set_defaults(func=run, body=body)
 
@@ -112,7 +117,7 @@ def per_frame_rows(result) -> list[dict]:
 def run(args) -> int:
     from ppl_ige.parallel import Shared
 
-    from .recordings import plan_store, scene_from_description, score_recording
+    from .recordings import TIMED_KINDS, plan_store, scene_from_description, score_recording
 
     if args.particles < 20:
         raise CliError(f"--particles must be at least 20, got {args.particles}")
@@ -124,13 +129,15 @@ def run(args) -> int:
     except ValueError as e:
         raise CliError(f"--scene: {e}") from None
     files = find_recordings(args.observations)
-    plans = Shared(plan_store, description)
+    timing = args.timing if description[0] in TIMED_KINDS else None
+    plans = Shared(plan_store, description, timing)
     columns = SUMMARY_COLUMNS + tuple(f"p_goal_{k}" for k in range(n_goals)) + ("error",)
     table = Table(args.out, columns, "file", summary_rows(n_goals))
     long = Table(args.per_frame, PER_FRAME_COLUMNS, "file", per_frame_rows) if args.per_frame else None
-    run_info = {"scene": description[1], "method": args.method, "seed": args.seed,
+    run_info = {"scene": description[1], "method": args.method, "seed": args.seed, "timing": timing,
                 "particles": args.particles if args.method != "enumerate" else None}
     summary = run_items(args, f"batch {args.body}", score_recording, [(description, f, plans) for f in files],
                         files, table, run=run_info, long=long,
-                        kwargs={"method": args.method, "particles": args.particles}, desc="recordings")
+                        kwargs={"method": args.method, "particles": args.particles, "timing": timing},
+                        desc="recordings")
     return print_summary(summary, args.json)

@@ -204,12 +204,8 @@ def timed_plan_and_infer(scene, observed=None, goal: int | None = None, seed: in
     from ppl_ige.goals.timing import (
         DURATION,
         ONSET,
-        PhaseTables,
-        continuous_timed_goal_model,
         continuous_timing_summary,
-        fixed_timing,
         plan_timed,
-        timed_goal_model,
         timed_observations,
         timing_summary,
     )
@@ -233,13 +229,7 @@ def timed_plan_and_infer(scene, observed=None, goal: int | None = None, seed: in
             observed, states = timed_observations(scene, timed, goal, j, onset, frames, seed,
                                                   return_states=True)
         t0 = time.perf_counter()
-        if timing == "continuous":
-            phase = PhaseTables(timed, scene.sensor, scene.motion_noise)
-            post = _posterior(continuous_timed_goal_model, (scene, observed, timed, phase), method, particles,
-                              seed)
-        else:
-            model = timed_goal_model if timing == "free" else fixed_timing(grid, timed_goal_model)
-            post = _posterior(model, (scene, observed, timed), method, particles, seed)
+        post = timed_posterior_by_method(scene, observed, timed, timing, method, particles, seed)
         probs = post.step_probs(scene.goal_name).numpy().astype(np.float64)
         if timing == "continuous":
             summary = continuous_timing_summary(post, grid)
@@ -252,6 +242,20 @@ def timed_plan_and_infer(scene, observed=None, goal: int | None = None, seed: in
     return {"plans": timed.plans[grid.fixed_index], "timed": timed, "goal": goal, "observed": observed,
             "states": states, "probs": probs / probs.sum(-1, keepdims=True),
             "timing": {"plan": t_plan, "infer": t_infer}, "timing_summary": summary}
+
+
+def timed_posterior_by_method(scene, observed, timed, timing: str, method: str = "enumerate",
+                              particles: int = 20000, seed: int = 0):
+    """The :class:`~ppl_ige.inference.Posterior` of the timed model (``timing="free"``), its
+    fixed-timing lesion (``"fixed"``) or the continuous-timing model (``"continuous"``, importance
+    or SMC) on ``timed`` (:func:`ppl_ige.goals.timing.plan_timed`), by ``method``."""
+    from ppl_ige.goals.timing import PhaseTables, continuous_timed_goal_model, fixed_timing, timed_goal_model
+
+    if timing == "continuous":
+        phase = PhaseTables(timed, scene.sensor, scene.motion_noise)
+        return _posterior(continuous_timed_goal_model, (scene, observed, timed, phase), method, particles, seed)
+    model = timed_goal_model if timing == "free" else fixed_timing(timed.grid, timed_goal_model)
+    return _posterior(model, (scene, observed, timed), method, particles, seed)
 
 
 def _posterior(model, args, method, particles, seed):

@@ -73,6 +73,9 @@ class TimedPlans:
 
     def __post_init__(self):
         self._tables = {}
+        self.table_builds = 0
+        """How many times :meth:`tables` built tables (a shared copy that serves every
+        recording builds none)."""
 
     @property
     def n_goals(self) -> int:
@@ -125,13 +128,16 @@ class TimedPlans:
 
     def tables(self, sensor, noise, frames: int):
         """The observation-independent filter tables for recordings of up to ``frames`` frames
-        (:class:`~.tables.TimedTables`), built once per (sensor, noise) and length."""
+        (:class:`~.tables.TimedTables`), built once per sensor (its sites and covariance), noise
+        and length: a copy of these plans in another process finds the tables it was sent with."""
         from .tables import TimedTables
 
-        key = (id(sensor), noise)
+        key = (tuple(getattr(sensor, "sites", ())), int(sensor.dim),
+               np.asarray(sensor.covariance, dtype=float).tobytes(), noise)
         have = self._tables.get(key)
         if have is None or have.frames < frames:
             have = self._tables[key] = TimedTables(self, sensor, noise, frames)
+            self.table_builds += 1
         return have
 
 

@@ -19,6 +19,7 @@ import pytest
 
 import ppl_ige as ige
 from ppl_ige import goals as G
+from ppl_ige.goals.timing import plan_timed, timed_posterior
 from ppl_ige.models.batch.recordings import plan_store, scene_description, score_recording
 from ppl_ige.models.cli import main
 from ppl_ige.models.parking.scene import ParkingScene
@@ -26,6 +27,18 @@ from ppl_ige.models.reaching.scene import ReachingScene
 from ppl_ige.parallel import Shared, connect, map_items
 
 FRAMES = 40
+
+
+_TIMED = {}
+
+
+def timed_goal_posterior(scene, y, fixed=False):
+    """P(goal | frames 0..t) of the timed model (the ``reach`` command's), (n, K)."""
+    key = json.dumps(scene.to_dict(), sort_keys=True)
+    if key not in _TIMED:
+        with ige.handlers.cache():
+            _TIMED[key] = plan_timed(scene, scene.timing_grid())
+    return timed_posterior(scene, y, _TIMED[key], fixed=fixed).goal.numpy()
 
 
 def _write_recording(path, header, rows):
@@ -107,7 +120,7 @@ def test_every_row_is_the_recordings_posterior_by_the_fast_path(capsys, reach_sc
         frames.setdefault(r["file"], []).append(float(r["p"]))
     with ige.handlers.cache():
         for path, y in observed.items():
-            expected = G.online_posterior(scene, y).numpy()           # (n, 16): one EKF pass, no Pyro
+            expected = timed_goal_posterior(scene, y)                 # (n, 16): the timed model's fast path
             row = rows[path]
             final = np.array([float(row[f"p_goal_{k}"]) for k in range(16)])
             np.testing.assert_allclose(final, expected[-1], atol=1e-9)
@@ -125,16 +138,15 @@ def test_the_plans_are_computed_once_and_read_from_the_shared_store_on_every_wor
     scene, _ = reach_scene
     folder, observed = reaches
     description = scene_description("reach", scene)
-    plans = Shared(plan_store, description)
+    plans = Shared(plan_store, description, "free")
     files = sorted(observed)
     with connect(workers=2) as client:
         results = map_items(score_recording, [(description, f, plans) for f in files], keys=files,
-                            client=client)
+                            client=client, kwargs={"timing": "free"})
         workers = client.run(os.getpid)
     assert len(workers) == 2 and all(r.ok for r in results)
     for r in results:
-        assert r.value["cache"]["plan"] == {"hits": 1, "misses": 0}
-        assert r.value["cache"]["ekf_precomputation"]["misses"] == 0
+        assert r.value["cache"] == {"timed_tables": {"built": 0}}      # the shared plans' tables served
 
 
 def test_a_cluster_writes_the_serial_runs_file_and_the_environment_names_the_scheduler(
@@ -232,7 +244,7 @@ def test_batch_park_scores_drives_of_the_cars_two_tracked_points(capsys, drives,
     rows = {r["file"]: r for r in _read(tmp_path / "o.csv")}
     with ige.handlers.cache():
         for path, y in observed.items():
-            expected = G.online_posterior(scene, y).numpy()[-1]
+            expected = timed_goal_posterior(scene, y)[-1]
             got = np.array([float(rows[path][f"p_goal_{k}"]) for k in range(scene.n_spots)])
             np.testing.assert_allclose(got, expected, atol=1e-9)
     reach_header = tmp_path / "reach_like.csv"
@@ -342,3 +354,30 @@ def test_a_scene_file_naming_your_own_mjcf_model(capsys, tmp_path):
             expected = G.online_posterior(scene, y).numpy()[-1]
             got = np.array([float(rows[path][f"p_goal_{k}"]) for k in range(4)])
             np.testing.assert_allclose(got, expected, atol=1e-9)
+
+
+def test_the_fixed_timing_lesion_and_recordings_longer_than_the_scene(capsys, reach_scene, tmp_path):
+    from ppl_ige.models.reaching.minimum_jerk import minimum_jerk_reach
+
+    scene, scene_file = reach_scene
+    folder = tmp_path / "long"
+    folder.mkdir()
+    observed = {}
+    for goal, duration in ((2, 0.4), (13, 1.2)):
+        y, _ = minimum_jerk_reach(scene.hand_start(), scene.targets[goal], duration, 0.2, 0.5, scene.body.dt,
+                                  0.008, seed=goal)
+        assert len(y) > scene.frames
+        path = folder / f"mj_{goal}.csv"
+        _write_recording(path, ("x", "y", "z"), y)
+        observed[str(path)] = y
+    for timing in ("free", "fixed"):
+        out = tmp_path / f"{timing}.csv"
+        status, summary = _batch(capsys, "reach", "--observations", str(folder), "--scene", scene_file,
+                                 "--out", str(out), "--workers", "0", "--timing", timing)
+        assert status == 0 and summary["ok"] == 2
+        rows = {r["file"]: r for r in _read(out)}
+        for path, y in observed.items():
+            expected = timed_goal_posterior(scene, y, fixed=timing == "fixed")[-1]
+            got = np.array([float(rows[path][f"p_goal_{k}"]) for k in range(16)])
+            np.testing.assert_allclose(got, expected, atol=1e-9)
+            assert int(rows[path]["frames"]) == len(y)

@@ -11,8 +11,14 @@ from scipy.stats import lognorm
 
 import ppl_ige as ige
 from ppl_ige.goals.timing import (
+    DURATION_S,
+    ONSET_S,
     FittsPrior,
+    PhaseTables,
     TimingGrid,
+    continuous_scores,
+    continuous_timed_goal_model,
+    continuous_timing_summary,
     fixed_timing,
     plan_timed,
     retimed_controls,
@@ -23,8 +29,10 @@ from ppl_ige.goals.timing import (
     timing_summary,
 )
 from ppl_ige.inference import enumerate as enumerate_model
-from ppl_ige.models.reaching.minimum_jerk import minimum_jerk_path
+from ppl_ige.inference import smc
+from ppl_ige.models.reaching.minimum_jerk import minimum_jerk_path, minimum_jerk_reach
 from ppl_ige.models.reaching.scene import ReachingScene
+from ppl_ige.threads import torch_threads
 
 FRAMES = 60
 
@@ -246,3 +254,72 @@ def test_bad_input(scene, timed, grid):
         plan_timed(other, grid)
     with pytest.raises(ValueError, match="off the grid"):
         timed_observations(scene, timed, 0, grid.n_durations, 0, 10, seed=0)
+
+
+def test_continuous_timing_at_grid_points_is_the_grid_model(scene, timed):
+    y = timed_observations(scene, timed, goal=5, duration_index=2, onset=10, frames=80, seed=2)
+    ll = timed_scores(timed, scene.sensor, scene.motion_noise, y).log_likelihoods
+    K, J, O, n = ll.shape
+    g = np.repeat(np.arange(K), J * O)
+    j = np.tile(np.repeat(np.arange(J), O), K)
+    o = np.tile(np.arange(O), K * J)
+    grid = timed.grid
+    c, _, _ = continuous_scores(
+        timed,
+        scene.sensor,
+        scene.motion_noise,
+        y,
+        g,
+        np.asarray(grid.durations)[j] * grid.dt,
+        np.asarray(grid.onsets)[o] * grid.dt,
+    )
+    np.testing.assert_allclose(c.numpy(), ll.reshape(-1, n).numpy(), atol=1e-8)
+
+
+def test_smc_over_continuous_timing_agrees_with_quadrature(scene, timed):
+    """SMC's posterior means of a minimum-jerk reach's duration and onset (off the grid: 0.55 s
+    after 0.12 s) against a 71 x 41 quadrature of the same model's posterior for the true goal
+    (the goal's own posterior is 1 to 1e-6 here)."""
+    grid = timed.grid
+    y, _ = minimum_jerk_reach(
+        scene.hand_start(), scene.targets[9], 0.55, 0.12, 0.2, scene.body.dt, 0.008, seed=0
+    )
+    phase = PhaseTables(timed, scene.sensor, scene.motion_noise)
+    with torch_threads(1):
+        post = smc(
+            continuous_timed_goal_model,
+            scene,
+            y,
+            timed,
+            phase,
+            num_particles=200,
+            seed=0,
+            rejuvenate=True,
+            max_plate_nesting=0,
+        )
+        ds = np.exp(np.linspace(np.log(0.3), np.log(1.0), 71))
+        os_ = np.linspace(0.0, max(grid.onsets) * grid.dt, 41)
+        D, O = (a.ravel() for a in np.meshgrid(ds, os_, indexing="ij"))
+        ll, _, _ = continuous_scores(
+            timed, scene.sensor, scene.motion_noise, y, np.full(D.size, 9), D, O, phase
+        )
+    assert post.step_probs("goal")[-1, 9] > 1 - 1e-6
+    logp = (
+        ll.sum(-1).numpy() + lognorm(s=grid.log_std, scale=grid.mean_times[9]).logpdf(D) + np.log(D)
+    )  # du = dD / D
+    w = np.exp(logp - logp.max())
+    w /= w.sum()
+    for site, values in ((DURATION_S, D), (ONSET_S, O)):
+        mean = w @ values
+        sd = np.sqrt(w @ (values - mean) ** 2)
+        assert abs(float(post.mean(site)) - mean) < 0.5 * sd, site  # measured 0.24 and 0.05 sd
+    summary = continuous_timing_summary(post, grid)
+    lo, hi = summary["duration_s"]["interval"]
+    assert lo < w @ D < hi
+
+
+def test_continuous_timing_needs_a_sampler(capsys):
+    from ppl_ige.models.cli import main
+
+    assert main(["reach", "--timing", "continuous"]) == 2
+    assert "enumeration cannot list" in capsys.readouterr().err
