@@ -125,7 +125,8 @@ def score_recording(description: tuple[str, str], path: str, plans: dict, *, see
     scene = scene_from_description(description)
     if timing is not None:
         if "timed" not in plans:
-            raise ValueError("score_recording: timing needs the timed plans (plan_store(description, timing))")
+            raise ValueError("score_recording: timing needs the timed plans "
+                             "(plan_store(description, timing))")
         observed = read_frames_csv(path, observation_columns(scene), max_recording_frames(scene),
                                    option="recording", limit=recording_limit(scene))
     else:

@@ -43,9 +43,9 @@ def register_batch(subparsers, add_command) -> None:
                        help="also write the long table: file, frame, goal, p (every frame's posterior)")
         add_inference_options(p)
         p.add_argument("--timing", choices=("free", "fixed"), default="free",
-                       help="free (default): the timed model, as reach and park use it (onset and duration "
-                            "inferred; recordings up to 2.5 s); fixed: its fixed-timing lesion. A --scene with "
-                            "your own MJCF model keeps the fixed timing of its plans")
+                       help="free (default): the timed model, as reach and park use it (onset and "
+                            "duration inferred; recordings up to 2.5 s); fixed: its fixed-timing lesion. A "
+                            "--scene with your own MJCF model keeps the fixed timing of its plans")
         add_run_options(p, "the summary table: one row per recording")
         p.set_defaults(func=run, body=body)
 

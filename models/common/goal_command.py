@@ -253,7 +253,8 @@ def timed_posterior_by_method(scene, observed, timed, timing: str, method: str =
 
     if timing == "continuous":
         phase = PhaseTables(timed, scene.sensor, scene.motion_noise)
-        return _posterior(continuous_timed_goal_model, (scene, observed, timed, phase), method, particles, seed)
+        return _posterior(continuous_timed_goal_model, (scene, observed, timed, phase), method, particles,
+                          seed)
     model = timed_goal_model if timing == "free" else fixed_timing(timed.grid, timed_goal_model)
     return _posterior(model, (scene, observed, timed), method, particles, seed)
 
