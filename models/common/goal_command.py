@@ -109,18 +109,9 @@ def finite_cell(cell: str, where: str) -> float:
 
 def posterior_by_method(scene, observed, method: str = "enumerate", particles: int = 20000, seed: int = 0):
     """``P(goal | frames 0..t)`` (n, K) of :func:`ppl_ige.goals.goal_model` by ``method``."""
-    from ppl_ige.goals import enumerated_posterior, goal_model
+    from ppl_ige.goals import goal_model
 
-    if method == "enumerate":
-        return enumerated_posterior(scene, observed)
-    from ppl_ige.inference import importance, smc
-
-    if method == "importance":
-        post = importance(goal_model, scene, observed, num_samples=particles, seed=seed, max_plate_nesting=0)
-    else:
-        post = smc(goal_model, scene, observed, num_particles=particles, seed=seed, rejuvenate=True,
-                   max_plate_nesting=0)
-    return post.step_probs(scene.goal_name)
+    return _posterior(goal_model, (scene, observed), method, particles, seed).step_probs(scene.goal_name)
 
 
 def plan_and_infer(scene, observed=None, goal: int | None = None, seed: int = 0, method: str = "enumerate",
@@ -178,8 +169,10 @@ def simulated_timing(scene, grid, duration_s, onset_s) -> tuple[int, int, int]:
         if onset and grid.onsets == (0,):
             raise CliError("--onset: this scene's movement does not start from rest, so it has no onset")
     D = grid.durations[j]
-    frames = int(scene.frames) if onset + D + 1 <= scene.frames and duration_s is None and not onset \
-        else max(int(scene.frames), onset + D + 1 + int(round(0.3 / dt)))
+    if duration_s is None and onset == 0:
+        frames = int(scene.frames)                  # the scene's own reach, as without the timed model
+    else:
+        frames = max(int(scene.frames), onset + D + 1 + int(round(0.3 / dt)))
     if frames > max_recording_frames(scene):
         raise CliError(f"--duration/--onset: {onset * dt:g} s at rest and {D * dt:g} s of movement make a "
                        f"recording longer than {MAX_RECORDING_S:g} s")

@@ -21,8 +21,6 @@ particles and the frames.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pyro
 import pyro.distributions as dist
@@ -30,6 +28,7 @@ import torch
 
 from ppl_ige.distributions import as_observations
 
+from .likelihood import kalman_step
 from .program import DURATION, ONSET
 
 __all__ = [
@@ -120,25 +119,7 @@ def continuous_scores(timed, sensor, noise, observed, goal, duration_s, onset_s,
         yb, H, F, Q, rest = phase.blend(goal, d, o, t)
         if timed.rest is not None and rest.any():
             yb[rest], H[rest], F[rest], Q[rest] = src.rest_y, src.rest_H, src.rest_F, src.rest_Q
-        HP = H @ P
-        S = HP @ H.swapaxes(-1, -2) + R
-        L = np.linalg.cholesky(0.5 * (S + S.swapaxes(-1, -2)))
-        mean = yb + (H @ delta[..., None])[..., 0]
-        means[:, t], Ls[:, t] = mean, L
-        if seen[t]:
-            Linv = np.linalg.inv(L)
-            z = (Linv @ (y[t] - mean)[..., None])[..., 0]
-            ll[:, t] = (
-                -0.5 * (z**2).sum(-1)
-                - np.log(np.diagonal(L, axis1=-2, axis2=-1)).sum(-1)
-                - 0.5 * m * math.log(2 * math.pi)
-            )
-            W = Linv @ HP
-            delta = delta + (W.swapaxes(-1, -2) @ z[..., None])[..., 0]
-            P = P - W.swapaxes(-1, -2) @ W
-        delta = (F @ delta[..., None])[..., 0]
-        P = F @ P @ F.swapaxes(-1, -2) + Q
-        P = 0.5 * (P + P.swapaxes(-1, -2))
+        means[:, t], Ls[:, t], ll[:, t], delta, P = kalman_step(delta, P, yb, H, F, Q, R, y[t], seen[t])
     return torch.from_numpy(ll), torch.from_numpy(means), torch.from_numpy(Ls)
 
 

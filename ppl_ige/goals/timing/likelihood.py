@@ -64,6 +64,35 @@ def _gauss(z, logdet, m):
     return -0.5 * (z**2).sum(-1) - logdet - 0.5 * m * math.log(2 * math.pi)
 
 
+def kalman_step(delta, P, ybar, H, F, Q, R, y, seen):
+    """One frame of the linearized filter, batched over any leading dimensions.
+
+    With ``S = H P Hᵀ + R = L Lᵀ`` and ``W = L⁻¹ H P``: the predictive mean ``ŷ = ȳ + H δ̂``,
+    the frame's log-likelihood ``log N(y; ŷ, S)`` (0 where not ``seen``), the update
+    ``δ̂ += Wᵀ L⁻¹ (y - ŷ)``, ``P -= Wᵀ W`` (where seen), and the prediction ``δ̂ ← F δ̂``,
+    ``P ← F P Fᵀ + Q``.
+
+    :param delta: (..., ndx) ``δ̂_{t|t-1}``; ``P``: (..., ndx, ndx) its covariance.
+    :param ybar: (..., m); ``H``: (..., m, ndx); ``F``, ``Q``: (..., ndx, ndx); ``R``: (m, m).
+    :param y: (..., m) the frame (finite where seen); ``seen``: bool, broadcastable to (...).
+    :returns: ``(ŷ, L, log-likelihood, δ̂_{t+1|t}, P_{t+1|t})``.
+    """
+    HP = H @ P
+    S = HP @ H.swapaxes(-1, -2) + R
+    L = np.linalg.cholesky(0.5 * (S + S.swapaxes(-1, -2)))
+    mean = ybar + (H @ delta[..., None])[..., 0]
+    Linv = np.linalg.inv(L)
+    z = (Linv @ (y - mean)[..., None])[..., 0]
+    seen = np.asarray(seen)
+    ll = np.where(seen, _gauss(z, np.log(np.diagonal(L, axis1=-2, axis2=-1)).sum(-1), R.shape[0]), 0.0)
+    W = Linv @ HP
+    delta = delta + np.where(seen[..., None], (W.swapaxes(-1, -2) @ z[..., None])[..., 0], 0.0)
+    P = P - np.where(seen[..., None, None], W.swapaxes(-1, -2) @ W, 0.0)
+    delta = (F @ delta[..., None])[..., 0]
+    P = F @ P @ F.swapaxes(-1, -2) + Q
+    return mean, L, ll, delta, 0.5 * (P + P.swapaxes(-1, -2))
+
+
 def _absolute(onsets, n, rest, plan):
     """``out[..., o, t] = rest[t]`` for t < onset o, else ``plan[..., o, t - o]``.
 
@@ -149,16 +178,7 @@ def _with_lost(timed, src, y, seen, predictive):
         last = min(n, int(onsets.max()))
         for t in range(last):
             delta_at[t], P_at[t] = d, P
-            S = H @ P @ H.T + R
-            L = np.linalg.cholesky(0.5 * (S + S.T))
-            rest_mean[t], rest_L[t] = yb + H @ d, L
-            if seen[t]:
-                z = np.linalg.solve(L, y[t] - rest_mean[t])
-                rest_ll[t] = _gauss(z, np.log(np.diag(L)).sum(), m)
-                W = np.linalg.solve(L, H @ P)
-                d, P = d + W.T @ z, P - W.T @ W
-            d, P = F @ d, F @ P @ F.T + Q
-            P = 0.5 * (P + P.T)
+            rest_mean[t], rest_L[t], rest_ll[t], d, P = kalman_step(d, P, yb, H, F, Q, R, y[t], seen[t])
         delta_at[last:], P_at[last:] = d, P
     o_min = int(onsets.min())
     steps = n - o_min
@@ -175,23 +195,9 @@ def _with_lost(timed, src, y, seen, predictive):
             yb, H, F, Q = src.step(j, s)
             yb, H, F, Q = yb[:, None], H[:, None], F[:, None], Q[:, None]
             ok = seenpad[onsets + s][None, :]  # (1, O)
-            HP = H @ P
-            S = HP @ H.swapaxes(-1, -2) + R
-            L = np.linalg.cholesky(0.5 * (S + S.swapaxes(-1, -2)))
-            mean = yb + (H @ d[..., None])[..., 0]
-            Linv = np.linalg.inv(L)
-            z = (Linv @ (ypad[onsets + s][None] - mean)[..., None])[..., 0]
-            ll[:, j, :, s] = np.where(
-                ok, _gauss(z, np.log(np.diagonal(L, axis1=-2, axis2=-1)).sum(-1), m), 0.0
-            )
+            mean, L, ll[:, j, :, s], d, P = kalman_step(d, P, yb, H, F, Q, R, ypad[onsets + s][None], ok)
             if predictive:
                 means[:, j, :, s], Ls[:, j, :, s] = mean, L
-            W = Linv @ HP
-            d = d + np.where(ok[..., None], (W.swapaxes(-1, -2) @ z[..., None])[..., 0], 0.0)
-            P = P - np.where(ok[..., None, None], W.swapaxes(-1, -2) @ W, 0.0)
-            d = (F @ d[..., None])[..., 0]
-            P = F @ P @ F.swapaxes(-1, -2) + Q
-            P = 0.5 * (P + P.swapaxes(-1, -2))
     ll_abs = _absolute(onsets, n, rest_ll, ll)
     if not predictive:
         return TimedScores(torch.from_numpy(ll_abs), None, None)
