@@ -5,7 +5,8 @@ and, from those figures, the wall time of 100,000 recordings on 100 8-core nodes
 
 Measures, in one run:
 (a) scoring ``--reaches`` synthetic reaches of the built-in scene (120 frames each, noisy
-    rollouts to targets 0..15 in turn) in this process (``--workers 0``), and on an embedded
+    rollouts to targets 0..15 in turn; by ``--timing``'s model, default the timed one that
+    ``batch reach`` uses) in this process (``--workers 0``), and on an embedded
     LocalCluster of 1 and of 2 workers: the cluster's start, and the run (the shared plans,
     their transfer, every worker's first-use imports, the items), twice on the same cluster;
 (b) the Experiment 1 beta sweep (``ppl-ige sweep food-trucks --experiment 1 --beta
@@ -71,7 +72,9 @@ def timed_runs(workers: int, work, items, keys, repeats: int = 2, kwargs=None, c
     return {"start": start, "runs": runs}
 
 
-def bench_reaches(n: int) -> dict:
+def bench_reaches(n: int, timing: str | None = "free") -> dict:
+    """Score ``n`` reaches as ``batch reach`` does: the timed model by default (``timing``), or
+    (None) the scene's fixed plans."""
     from ppl_ige.models.batch.recordings import plan_store, scene_description, score_recording
     from ppl_ige.models.reaching.scene import ReachingScene
     from ppl_ige.parallel import Shared
@@ -79,15 +82,16 @@ def bench_reaches(n: int) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         paths = write_reaches(Path(tmp), n)
         description = scene_description("reach", ReachingScene.default())
-        plans = Shared(plan_store, description)
+        plans = Shared(plan_store, description, timing)
         items = [(description, p, plans) for p in paths]
-        out = {w: timed_runs(w, score_recording, items, paths) for w in (0, 1, 2)}
+        kwargs = {"timing": timing}
+        out = {w: timed_runs(w, score_recording, items, paths, kwargs=kwargs) for w in (0, 1, 2)}
         t0 = time.perf_counter()
-        store = plan_store(description)
+        store = plan_store(description, timing)
         out["plan_s"] = time.perf_counter() - t0
         t0 = time.perf_counter()
         for p in paths:
-            score_recording(description, p, store, seed=0)
+            score_recording(description, p, store, seed=0, timing=timing)
         out["item_s"] = (time.perf_counter() - t0) / n          # one recording, plans and EKF ready
     return out
 
@@ -122,12 +126,15 @@ def main():
     parser.add_argument("--sweep-models", default="all", help="models of the beta sweep (default all)")
     parser.add_argument("--noop", type=int, default=2000)
     parser.add_argument("--skip-sweep", action="store_true")
+    parser.add_argument("--timing", choices=("free", "fixed", "none"), default="free",
+                        help="the reaches' model: batch reach's default timed model (free), its lesion, or "
+                             "none (the scene's fixed plans, as before issue 14)")
     args = parser.parse_args()
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     from ppl_ige.threads import torch_threads
 
     with torch_threads(1):
-        reach = bench_reaches(args.reaches)
+        reach = bench_reaches(args.reaches, None if args.timing == "none" else args.timing)
         sweep = None if args.skip_sweep else bench_sweep(args.sweep_models)
         noop_runs = bench_noop(args.noop)
     n = args.reaches
