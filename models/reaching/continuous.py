@@ -39,6 +39,8 @@ __all__ = [
     "reaching_noise_model",
     "synthetic_reach_to",
     "NOISE_SCALE_PRIOR",
+    "atlas_cache_dir",
+    "scene_atlas",
 ]
 
 NOISE_SCALE_PRIOR = (0.0, 0.7)
@@ -129,3 +131,26 @@ def synthetic_reach_to(scene: ReachingScene, point, seed: int, bank: PlanBank, n
     plan = ige.plan(scene.body, ReachTask(scene.sites[0], _points(torch.as_tensor(point)[None], height)),
                     planner=bank)[0]
     return observe_rollouts(scene, plan, seed, noise_scale=noise_scale)
+
+
+def atlas_cache_dir():
+    """Where built plan atlases are kept: ``$PPL_IGE_CACHE_DIR/atlas`` if set, else the user's
+    cache folder (platformdirs; e.g. ``~/.cache/ppl_ige/atlas`` on Linux)."""
+    import os
+    from pathlib import Path
+
+    import platformdirs
+
+    root = os.environ.get("PPL_IGE_CACHE_DIR")
+    return (Path(root) if root else platformdirs.user_cache_path("ppl_ige")) / "atlas"
+
+
+def scene_atlas(scene: ReachingScene, directory=None, progress: bool = False):
+    """The :class:`~ppl_ige.planning.plan_atlas.PlanAtlas` of the scene's table rectangle,
+    loaded from ``directory`` (default :func:`atlas_cache_dir`) when built before for this
+    scene and planner, else built (about 2 s) and saved there."""
+    from ppl_ige.planning.plan_atlas import PlanAtlas
+
+    lo, hi, height = table_rectangle(scene)
+    return PlanAtlas.cached(atlas_cache_dir() if directory is None else directory, scene.body, lo.numpy(),
+                            hi.numpy(), height, scene.sites[0], progress=progress)

@@ -68,3 +68,15 @@ def test_save_load_round_trip_and_refusals(atlas, tmp_path):
         atlas.weights(np.array([[10.0, 0.0]]))
     with pytest.raises(ValueError, match="lo < hi"):
         PlanAtlas.build(None, [0, 0], [0, 1], 0.8)
+
+
+def test_cached_builds_once_then_loads(scene, tmp_path, monkeypatch):
+    lo, hi, h = table_rectangle(scene)
+    args = (scene.body, lo.numpy(), hi.numpy(), h)
+    first = PlanAtlas.cached(tmp_path, *args, spacing=0.08, tolerance=0.02)
+    monkeypatch.setattr(PlanAtlas, "build", classmethod(lambda *a, **k: pytest.fail("built again")))
+    again = PlanAtlas.cached(tmp_path, *args, spacing=0.08, tolerance=0.02)
+    np.testing.assert_array_equal(again.arrays["gains"], first.arrays["gains"])
+    assert len(list(tmp_path.glob("atlas-*.npz"))) == 1
+    with pytest.raises(pytest.fail.Exception, match="built again"):   # other settings are another atlas
+        PlanAtlas.cached(tmp_path, *args, spacing=0.07, tolerance=0.02)
