@@ -18,7 +18,10 @@ of four table rows and a few small products, so thousands of particles run at se
 updated frame by frame, systematic resampling when the effective sample size falls below a
 threshold, then Metropolis-Hastings moves (Gaussian random walk scaled by the particles'
 spread, reflected into the rectangle) scored on every frame so far (Chopin 2002's
-resample-move). A lost frame recomputes the nodes' covariance path for the new pattern
+resample-move). A move's cost grows with the frames so far, so the moves after a resampling
+are spread over the next ``move_spread`` frames, a fixed share of the particles (in a random
+order drawn at the resampling) each frame: every particle still gets its move, and no frame
+waits for all of them. A lost frame recomputes the nodes' covariance path for the new pattern
 (the frames before it keep theirs).
 """
 
@@ -128,23 +131,18 @@ class ContinuousGoalSMC:
     :param particles: N.
     :param seed: the random seed.
     :param ess_threshold: resample when the ESS falls below this fraction of N.
-    :param moves: Metropolis-Hastings moves after each resampling.
+    :param moves: Metropolis-Hastings moves of each particle after each resampling.
+    :param move_spread: frames over which a resampling's moves are spread (1: all at once).
 
     ``update(frame)`` takes one observed frame (m,) (NaN: lost) and returns :meth:`summary`.
     """
 
-    def __init__(
-        self,
-        tables: AtlasTables,
-        particles: int = 2000,
-        seed: int = 0,
-        ess_threshold: float = 0.5,
-        moves: int = 1,
-    ):
+    def __init__(self, tables: AtlasTables, particles: int = 2000, seed: int = 0, ess_threshold: float = 0.5,
+                 moves: int = 1, move_spread: int = 8):
         if particles < 2:
             raise ValueError(f"ContinuousGoalSMC: needs at least 2 particles, got {particles}")
-        if not 0 < ess_threshold <= 1 or moves < 0:
-            raise ValueError("ContinuousGoalSMC: ess_threshold in (0, 1], moves >= 0")
+        if not 0 < ess_threshold <= 1 or moves < 0 or move_spread < 1:
+            raise ValueError("ContinuousGoalSMC: ess_threshold in (0, 1], moves >= 0, move_spread >= 1")
         self.tables, self.N = tables, int(particles)
         self.rng = np.random.default_rng(seed)
         a = tables.atlas
@@ -153,7 +151,8 @@ class ContinuousGoalSMC:
         self.logw = np.zeros(self.N)
         self.loglik = np.zeros(self.N)
         self.delta = np.zeros((self.N, tables.nx))
-        self.ess_threshold, self.moves = ess_threshold, int(moves)
+        self.ess_threshold, self.moves, self.move_spread = ess_threshold, int(moves), int(move_spread)
+        self.pending = np.zeros(0, dtype=np.int64)
         self.y, self.seen = [], []
         self.resamplings, self.accepted, self.proposed = 0, 0, 0
         self.W = blend_matrix(a, self.xy)
@@ -183,10 +182,15 @@ class ContinuousGoalSMC:
         self.logw += ll
         self.loglik += ll
         if self.ess() < self.ess_threshold * self.N:
-            self._resample_move(rows)
+            self._resample()
+        if len(self.pending):
+            share = -(-self.N * self.moves // self.move_spread)
+            chosen, self.pending = self.pending[:share], self.pending[share:]
+            self._move(rows, chosen)
         return self.summary()
 
-    def _resample_move(self, rows):
+    def _resample(self):
+        """Systematic resampling; the particles' moves are queued (a random order, ``moves`` each)."""
         w = np.exp(self.logw - self.logw.max())
         w /= w.sum()
         u = (self.rng.random() + np.arange(self.N)) / self.N
@@ -194,24 +198,31 @@ class ContinuousGoalSMC:
         self.xy, self.loglik, self.delta = self.xy[anc], self.loglik[anc], self.delta[anc]
         self.logw = np.zeros(self.N)
         self.resamplings += 1
-        y, seen = np.asarray(self.y), np.asarray(self.seen)
-        for _ in range(self.moves):
-            scale = 2.38 / math.sqrt(2) * np.maximum(self.xy.std(0), 1e-4)
-            prop = self.xy + scale * self.rng.standard_normal(self.xy.shape)
-            prop = np.where(prop < self.lo, 2 * self.lo - prop, prop)  # reflect: symmetric
-            prop = np.where(prop > self.hi, 2 * self.hi - prop, prop)
-            prop = np.clip(prop, self.lo, self.hi)
-            W = blend_matrix(self.tables.atlas, prop)
-            delta = np.zeros_like(self.delta)
-            ll = np.zeros(self.N)
-            for t in range(len(y)):
-                step, delta = _frame_step(self.tables, rows[t], W, delta, y[t], bool(seen[t]))
-                ll += step
-            accept = np.log(self.rng.random(self.N)) < ll - self.loglik
-            self.xy[accept], self.loglik[accept], self.delta[accept] = prop[accept], ll[accept], delta[accept]
-            self.accepted += int(accept.sum())
-            self.proposed += self.N
+        self.pending = np.concatenate([self.rng.permutation(self.N) for _ in range(self.moves)])
         self.W = blend_matrix(self.tables.atlas, self.xy)
+
+    def _move(self, rows, chosen):
+        """One Metropolis-Hastings move of the particles ``chosen``, scored on every frame so far
+        (uniform prior, symmetric proposal: accept with ``min(1, p(y | g') / p(y | g))``)."""
+        y, seen = np.asarray(self.y), np.asarray(self.seen)
+        scale = 2.38 / math.sqrt(2) * np.maximum(self.xy.std(0), 1e-4)
+        prop = self.xy[chosen] + scale * self.rng.standard_normal((len(chosen), 2))
+        prop = np.where(prop < self.lo, 2 * self.lo - prop, prop)                  # reflect: symmetric
+        prop = np.where(prop > self.hi, 2 * self.hi - prop, prop)
+        prop = np.clip(prop, self.lo, self.hi)
+        W = blend_matrix(self.tables.atlas, prop)
+        delta = np.zeros((len(chosen), self.tables.nx))
+        ll = np.zeros(len(chosen))
+        for t in range(len(y)):
+            step, delta = _frame_step(self.tables, rows[t], W, delta, y[t], bool(seen[t]))
+            ll += step
+        accept = np.log(self.rng.random(len(chosen))) < ll - self.loglik[chosen]
+        moved = chosen[accept]
+        self.xy[moved], self.loglik[moved], self.delta[moved] = prop[accept], ll[accept], delta[accept]
+        self.accepted += int(accept.sum())
+        self.proposed += len(chosen)
+        if len(moved):
+            self.W = blend_matrix(self.tables.atlas, self.xy)
 
     def summary(self) -> dict:
         """``{"frame", "mean" (2,), "covariance" (2, 2), "ess"}`` of the current posterior over the
