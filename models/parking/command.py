@@ -14,6 +14,13 @@ its spot after it arrives. The car rolls in at speed, so there is no rest before
 car_start_speed, dt, frames, observed_frames, true_target, posterior (one row per frame),
 timing ({model, duration_s and onset_s: {mean, interval}, arrival_s, level, grid}) and
 timing_s {plan, infer}.
+
+With --stream (or --stream -) the car is followed online: every spot is planned first, a line
+on stderr says "ready", then frames are read from standard input as they arrive (a header
+centre_x,centre_y,centre_z,front_x,front_y,front_z, then one CSV row per frame, empty or NaN
+cells where lost) and each is answered at once by one JSON line on stdout: {"frame",
+"posterior", "map", "p_map", "seconds"}. --stream lsl:NAME reads the Lab Streaming Layer
+stream NAME instead (6 channels; needs pylsl). --timing free or fixed applies.
 """
 
 from __future__ import annotations
@@ -26,6 +33,10 @@ from ..common.goal_command import (
     timed_plan_and_infer,
     timing_line,
 )
+from ..common.stream import add_stream_option, check_stream_options, run_stream
+
+CAR_COLUMNS = ("centre_x", "centre_y", "centre_z", "front_x", "front_y", "front_z")
+"""The header of a drive's frames: the car's centre and front, metres."""
 
 
 def register(subparsers) -> None:
@@ -44,6 +55,7 @@ def register(subparsers) -> None:
     p.add_argument("--duration", type=float, metavar="S",
                    help="the simulated drive's duration, seconds (the nearest on the model's grid; "
                         "default the scene's own)")
+    add_stream_option(p, "the car's centre and front", ",".join(CAR_COLUMNS))
     p.set_defaults(func=run)
 
 
@@ -74,6 +86,11 @@ def run(args) -> int:
         scene = ParkingScene.load(args.scene) if args.scene else ParkingScene.default()
     except ValueError as e:
         raise CliError(f"--scene: {e}") from None
+    check_stream_options(args)
+    if args.stream is not None:
+        _ = scene.body, scene.sensor
+        columns = tuple(f"{s}_{a}" for s in scene.sensor.sites for a in "xyz")
+        return run_stream(scene, args, columns, "spots")
     if args.spot is not None and not 0 <= args.spot < scene.n_spots:
         raise CliError(f"--spot {args.spot}: out of range, the lot's spots are 0..{scene.n_spots - 1}")
     spot = int(np.random.default_rng(args.seed).integers(scene.n_spots)) if args.spot is None else args.spot

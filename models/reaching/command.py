@@ -24,6 +24,17 @@ row of their positions). Targets are then numbered by their row, 0-based (--targ
 target is checked to be within the site's reach first, and --json adds mjcf, site and
 reached (per target: whether its plan got there). A user's model keeps the fixed timing (its
 plans last --horizon steps from frame 0; --json then has no "timing").
+
+With --stream (or --stream -) the hand is followed online: every target is planned first, a
+line on stderr says "ready", then frames are read from standard input as they arrive (a
+header x,y,z, then one CSV row per frame, empty or NaN cells where lost) and each is answered
+at once by one JSON line on stdout: {"frame", "posterior" (16 floats), "map", "p_map",
+"seconds" (the wall time spent on the frame)}. --stream lsl:NAME reads the Lab Streaming
+Layer stream NAME instead (3 channels; needs pylsl). --timing free or fixed applies. With
+--goals continuous --method smc the target is anywhere on the table: a plan atlas of the
+scene (iLQG on a grid of table points, built once and kept in the user's cache folder) and
+--particles particles (default 2000) of an online SMC; "posterior" is then {"mean": [x, y],
+"covariance", "ess"} and "map" the mean (metres), for up to the scene's 120 frames.
 """
 
 from __future__ import annotations
@@ -40,6 +51,7 @@ from ..common.goal_command import (
     timed_plan_and_infer,
     timing_line,
 )
+from ..common.stream import add_stream_option, check_stream_options, run_continuous_stream, run_stream
 
 MAX_REACH_M = 2.0
 """Observed hand positions farther than this (in any coordinate) from the hand's start are not a
@@ -74,7 +86,12 @@ def register(subparsers) -> None:
                    help="with --mjcf: the start pose, a header naming hinge/slide joints and one row of "
                         "their positions (others keep keyframe 0 or qpos0)")
     add_inference_options(p)
+    p.set_defaults(particles=None)  # 20000, or 2000 for --goals continuous (run)
     add_timing_options(p, "reach")
+    add_stream_option(p)
+    p.add_argument("--goals", choices=("grid", "continuous"), default="grid",
+                   help="with --stream: the scene's 16 targets (grid, default), or a target anywhere on the "
+                        "table (continuous: --method smc, --particles default 2000)")
     p.set_defaults(func=run)
 
 
@@ -139,6 +156,27 @@ def check_reach_distance(scene, observed, option: str = "--observations") -> Non
                        "must hold metres in the scene's frame (millimetres, or another frame?)")
 
 
+def _stream(scene, args) -> int:
+    """``reach --stream``: the posterior over targets after each frame as it arrives."""
+    if tuple(scene.sites) != ("hand",):
+        raise CliError(f"--stream reads the hand's x,y,z; this scene tracks {list(scene.sites)}")
+    try:
+        _ = scene.body, scene.sensor
+    except ValueError as e:
+        raise CliError(f"--scene: {e}") from None
+    start = scene.hand_start()  # once, not per frame
+
+    def check_row(row, where):
+        far = abs(row - start).max()
+        if far > MAX_REACH_M:
+            raise CliError(f"{where}: a hand position {far:.3g} m from the hand's start; the frames "
+                           "must be metres in the scene's frame (millimetres, or another frame?)")
+
+    if args.goals == "continuous":
+        return run_continuous_stream(scene, args, ("x", "y", "z"), check_row=check_row)
+    return run_stream(scene, args, ("x", "y", "z"), "targets", check_row=check_row)
+
+
 def run(args) -> int:
     import os
 
@@ -152,13 +190,24 @@ def run(args) -> int:
     from .mjcf_command import run_user_model, user_model_scene
     from .scene import N_TARGETS, ReachingScene, target_index
 
+    if args.particles is None:
+        args.particles = 2000 if args.goals == "continuous" else 20000
+    if args.particles < 20:
+        raise CliError(f"--particles must be at least 20, got {args.particles}")
+    if args.goals == "continuous" and args.stream is None:
+        raise CliError("--goals continuous is for --stream (a summary of the particles each frame)")
+    check_stream_options(args)
     user_scene = user_model_scene(args)
     if user_scene is not None:
+        if args.stream is not None:
+            raise CliError("--stream needs the built-in arm's timed model; a user's model (--mjcf) has none")
         return run_user_model(args, user_scene)
     try:
         scene = ReachingScene.load(args.scene) if args.scene else ReachingScene.default()
     except ValueError as e:
         raise CliError(f"--scene: {e}") from None
+    if args.stream is not None:
+        return _stream(scene, args)
     if args.target is not None and args.observations is not None:
         raise CliError("--target and --observations exclude each other "
                        "(an observed reach has no known target)")

@@ -20,6 +20,7 @@ from .data import timed_observations
 from .grid import FittsPrior, TimingGrid
 from .hold import Hold, hold_linearizations
 from .likelihood import TimedScores, timed_scores
+from .online import OnlineTimedPosterior
 from .plans import TimedPlans, plan_timed, retimed_controls
 from .program import (
     DURATION,
@@ -52,6 +53,7 @@ __all__ = [
     "DURATION",
     "ONSET",
     "TimedTables",
+    "OnlineTimedPosterior",
     "stationary_covariance",
     "timed_observations",
     "PhaseTables",

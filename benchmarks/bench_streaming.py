@@ -1,0 +1,150 @@
+"""Online at sensor speed: the timed goal posterior one frame at a time.
+
+1. Per-frame update time of :class:`ppl_ige.goals.timing.OnlineTimedPosterior` on the reaching
+   scene (16 targets x 6 durations x 7 onsets = 672 hypotheses): median and 99th percentile,
+   every frame seen, and with lost frames (own covariances from the first lost frame on).
+2. Start-to-ready time of ``ppl-ige reach --stream`` (process start to its "ready" line).
+3. A recorded reach replayed at 30 Hz through the pipe (a writer thread writes one row every
+   33.3 ms): per frame the lag from the row's write to its JSON line, and whether any frame
+   fell behind (a lag over one frame period, or lags that grow).
+
+    OPENBLAS_NUM_THREADS=1 python benchmarks/bench_streaming.py [--repeats 3] [--hz 30]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import threading
+import time
+
+import numpy as np
+
+PIPE = subprocess.PIPE
+STREAM = [sys.executable, "-m", "ppl_ige.models.cli", "reach", "--stream"]
+
+def reach_recording(scene, timed, frames: int = 150):
+    from ppl_ige.goals.timing import timed_observations
+
+    return timed_observations(scene, timed, 9, 3, 30, frames, seed=2)
+
+
+def update_times(scene, timed, y, repeats: int, fixed: bool = False):
+    from ppl_ige.goals.timing import OnlineTimedPosterior
+
+    times = []
+    for _ in range(repeats):
+        online = OnlineTimedPosterior(scene, timed, fixed=fixed, frames=len(y))
+        for row in y:
+            t0 = time.perf_counter()
+            online.update(row)
+            times.append(time.perf_counter() - t0)
+    return np.array(times)
+
+
+def summary(times):
+    return f"median {1e3 * np.median(times):.3f} ms, p99 {1e3 * np.percentile(times, 99):.3f} ms, " \
+           f"max {1e3 * times.max():.3f} ms ({len(times)} updates)"
+
+
+def start_to_ready():
+    """Seconds from starting ``reach --stream`` to its ready line, and the line."""
+    t0 = time.perf_counter()
+    p = subprocess.Popen(STREAM, stdin=PIPE, stdout=PIPE, stderr=PIPE, text=True)
+    line = p.stderr.readline()
+    ready = time.perf_counter() - t0
+    p.communicate(timeout=60)  # closes stdin: an empty stream
+    return ready, line.strip()
+
+
+def replay(y, hz: float):
+    """Replay ``y`` through ``reach --stream`` at ``hz``: per frame the lag (s) from writing
+    its row to reading its JSON line, and the seconds the command reported."""
+    p = subprocess.Popen(STREAM, stdin=PIPE, stdout=PIPE, stderr=PIPE, text=True, bufsize=1)
+    ready = p.stderr.readline()
+    assert ready.startswith("ready"), ready
+    written = [None] * len(y)
+    period = 1.0 / hz
+
+    def writer():
+        p.stdin.write("x,y,z\n")
+        p.stdin.flush()
+        start = time.perf_counter()
+        for t, row in enumerate(y):
+            wait = start + t * period - time.perf_counter()
+            if wait > 0:
+                time.sleep(wait)
+            written[t] = time.perf_counter()
+            p.stdin.write(",".join(f"{v:.6f}" for v in row) + "\n")
+            p.stdin.flush()
+        p.stdin.close()
+
+    w = threading.Thread(target=writer)
+    w.start()
+    lags, seconds = [], []
+    for t in range(len(y)):
+        line = p.stdout.readline()
+        got = time.perf_counter()
+        out = json.loads(line)
+        assert out["frame"] == t
+        lags.append(got - written[t])
+        seconds.append(out["seconds"])
+    w.join()
+    p.stdout.read()
+    p.stderr.read()
+    p.wait(timeout=60)
+    return np.array(lags), np.array(seconds), ready.strip()
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=3, help="passes over the recording for the update times")
+    ap.add_argument("--hz", type=float, default=30.0, help="replay rate of the recorded reach")
+    ap.add_argument("--frames", type=int, default=150, help="frames of the recorded reach")
+    args = ap.parse_args(argv)
+    os.environ.setdefault("MUJOCO_GL", "osmesa")
+
+    import ppl_ige as ige
+    from ppl_ige.goals.timing import plan_timed
+    from ppl_ige.models.reaching.scene import ReachingScene
+    from ppl_ige.threads import torch_threads
+
+    with torch_threads(1):
+        scene = ReachingScene.default()
+        t0 = time.perf_counter()
+        with ige.handlers.cache():
+            timed = plan_timed(scene, scene.timing_grid())
+        t_plan = time.perf_counter() - t0
+        print(f"plan 16 targets x {timed.grid.n_durations} durations (in-process): {t_plan:.2f} s")
+        y = reach_recording(scene, timed, args.frames)
+        lost = y.copy()
+        lost[[12, 13, 70]] = np.nan
+        update_times(scene, timed, y[:5], 1)  # warm up (tables built)
+        print("1. per-frame update, 672 hypotheses")
+        print("   all seen:              " + summary(update_times(scene, timed, y, args.repeats)))
+        print("   3 lost frames:         " + summary(update_times(scene, timed, lost, args.repeats)))
+        print("   fixed timing (lesion): " + summary(update_times(scene, timed, y, args.repeats, fixed=True)))
+
+    ready = [start_to_ready() for _ in range(args.repeats)]
+    r = np.array([s for s, _ in ready])
+    print(f"2. start to ready of reach --stream: median {np.median(r):.2f} s (min {r.min():.2f}, "
+          f"max {r.max():.2f}; {len(r)} runs); {ready[-1][1]!r}")
+
+    lags, seconds, _ = replay(y, args.hz)
+    period = 1.0 / args.hz
+    behind = int((lags > period).sum())
+    half = len(lags) // 2
+    print(f"3. replay of a {len(y)}-frame reach at {args.hz:g} Hz through the pipe: lag write -> JSON line "
+          f"median {1e3 * np.median(lags):.2f} ms, p99 {1e3 * np.percentile(lags, 99):.2f} ms, "
+          f"max {1e3 * lags.max():.2f} ms (frame {int(lags.argmax())}); "
+          f"command's own seconds median {1e3 * np.median(seconds):.2f} ms, max {1e3 * seconds.max():.2f} ms")
+    print(f"   frames behind (lag > one period of {1e3 * period:.1f} ms): {behind} of {len(lags)}; "
+          f"median lag first half {1e3 * np.median(lags[:half]):.2f} ms, second half "
+          f"{1e3 * np.median(lags[half:]):.2f} ms ({'falls behind' if behind else 'keeps up'})")
+
+
+if __name__ == "__main__":
+    main()
