@@ -66,8 +66,8 @@ def check_stream_options(args) -> None:
                        "list: use --method smc")
     if not continuous and method != "enumerate":
         raise CliError(f"--stream over the scene's goals updates the exact posterior frame by frame: "
-                       f"--method {method} is not available with it (use enumerate, or --goals continuous --method "
-                       "smc)")
+                       f"--method {method} is not available with it (use enumerate, or --goals continuous "
+                       "--method smc)")
     if getattr(args, "timing", "free") not in ("free", "fixed"):
         raise CliError(f"--stream infers the timing on the grid: --timing {args.timing} is not available "
                        "with it (use free or fixed)")
