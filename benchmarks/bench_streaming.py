@@ -50,20 +50,24 @@ def summary(times):
            f"max {1e3 * times.max():.3f} ms ({len(times)} updates)"
 
 
-def start_to_ready():
+CONTINUOUS = ["--goals", "continuous", "--method", "smc"]
+"""The options of ``reach --stream`` with a target anywhere on the table (2,000 particles)."""
+
+
+def start_to_ready(extra=()):
     """Seconds from starting ``reach --stream`` to its ready line, and the line."""
     t0 = time.perf_counter()
-    p = subprocess.Popen(STREAM, stdin=PIPE, stdout=PIPE, stderr=PIPE, text=True)
+    p = subprocess.Popen(STREAM + list(extra), stdin=PIPE, stdout=PIPE, stderr=PIPE, text=True)
     line = p.stderr.readline()
     ready = time.perf_counter() - t0
     p.communicate(timeout=60)  # closes stdin: an empty stream
     return ready, line.strip()
 
 
-def replay(y, hz: float):
-    """Replay ``y`` through ``reach --stream`` at ``hz``: per frame the lag (s) from writing
-    its row to reading its JSON line, and the seconds the command reported."""
-    p = subprocess.Popen(STREAM, stdin=PIPE, stdout=PIPE, stderr=PIPE, text=True, bufsize=1)
+def replay(y, hz: float, extra=()):
+    """Replay ``y`` through ``reach --stream`` (with options ``extra``) at ``hz``: per frame the
+    lag (s) from writing its row to reading its JSON line, and the seconds the command reported."""
+    p = subprocess.Popen(STREAM + list(extra), stdin=PIPE, stdout=PIPE, stderr=PIPE, text=True, bufsize=1)
     ready = p.stderr.readline()
     assert ready.startswith("ready"), ready
     written = [None] * len(y)
@@ -133,11 +137,34 @@ def main(argv=None):
     print(f"2. start to ready of reach --stream: median {np.median(r):.2f} s (min {r.min():.2f}, "
           f"max {r.max():.2f}; {len(r)} runs); {ready[-1][1]!r}")
 
-    lags, seconds, _ = replay(y, args.hz)
-    period = 1.0 / args.hz
+    report_replay(*replay(y, args.hz)[:2], len(y), args.hz, "3.")
+
+    from ppl_ige.goals.atlas_filter import AtlasTables, ContinuousGoalSMC
+    from ppl_ige.models.reaching.continuous import PlanBank, scene_atlas, synthetic_reach_to
+
+    with torch_threads(1):
+        atlas = scene_atlas(scene)                      # built and cached before the command starts
+        tables = AtlasTables(atlas, scene.sensor, scene.motion_noise, scene.frames)
+        yc = synthetic_reach_to(scene, np.array([0.3, -0.05]), seed=1, bank=PlanBank(scene.body))
+        times = []
+        for r in range(args.repeats):
+            smc = ContinuousGoalSMC(tables, particles=2000, seed=r)
+            times += [o["seconds"] for o in smc.run(yc)]
+    print("4. a target anywhere on the table, ContinuousGoalSMC with 2,000 particles: per-frame update "
+          + summary(np.array(times)))
+    ready = [start_to_ready(CONTINUOUS) for _ in range(args.repeats)]
+    r = np.array([s for s, _ in ready])
+    print(f"   start to ready of reach --stream --goals continuous (atlas cached): median {np.median(r):.2f} "
+          f"s; {ready[-1][1]!r}")
+    report_replay(*replay(yc, args.hz, CONTINUOUS)[:2], len(yc), args.hz, "  ")
+
+
+def report_replay(lags, seconds, n, hz, label):
+    """Print a replay's lags and whether any frame fell behind."""
+    period = 1.0 / hz
     behind = int((lags > period).sum())
     half = len(lags) // 2
-    print(f"3. replay of a {len(y)}-frame reach at {args.hz:g} Hz through the pipe: lag write -> JSON line "
+    print(f"{label} replay of a {n}-frame reach at {hz:g} Hz through the pipe: lag write -> JSON line "
           f"median {1e3 * np.median(lags):.2f} ms, p99 {1e3 * np.percentile(lags, 99):.2f} ms, "
           f"max {1e3 * lags.max():.2f} ms (frame {int(lags.argmax())}); "
           f"command's own seconds median {1e3 * np.median(seconds):.2f} ms, max {1e3 * seconds.max():.2f} ms")
