@@ -210,6 +210,8 @@ def run_continuous_stream(scene, args, columns, check_row=None, stdin=None, stdo
     """``reach --stream --goals continuous``: the scene's plan atlas (built once and cached,
     :func:`ppl_ige.models.reaching.continuous.scene_atlas`), then ``--particles`` particles of
     :class:`~ppl_ige.goals.atlas_filter.ContinuousGoalSMC`, one JSON line per frame."""
+    import numpy as np
+
     from ppl_ige.goals.atlas_filter import AtlasTables, ContinuousGoalSMC
 
     from ..reaching.continuous import scene_atlas
@@ -219,6 +221,7 @@ def run_continuous_stream(scene, args, columns, check_row=None, stdin=None, stdo
     t0 = time.perf_counter()
     atlas = scene_atlas(scene)
     tables = AtlasTables(atlas, scene.sensor, scene.motion_noise, scene.frames)
+    tables.rows(np.ones(0, bool))                    # the filter rows of a fully seen stream, before ready
     smc = ContinuousGoalSMC(tables, particles=args.particles, seed=args.seed)
     source = frame_source(args.stream, columns, stdin)
     stderr.write(f"ready: a target anywhere on the table, {args.particles} particles over a "
