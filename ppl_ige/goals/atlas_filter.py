@@ -19,9 +19,11 @@ updated frame by frame, systematic resampling when the effective sample size fal
 threshold, then Metropolis-Hastings moves (Gaussian random walk scaled by the particles'
 spread, reflected into the rectangle) scored on every frame so far (Chopin 2002's
 resample-move). A move's cost grows with the frames so far, so the moves after a resampling
-are spread over the next ``move_spread`` frames, a fixed share of the particles (in a random
-order drawn at the resampling) each frame: every particle still gets its move, and no frame
-waits for all of them. A lost frame recomputes the nodes' covariance path for the new pattern
+go in ``move_spread`` batches of particles (a random order drawn at the resampling), and a
+batch's proposals are scored on at most ``move_budget`` frames per update, catching up with
+the frames so far over the next updates before the accept step (both sides of the ratio are
+then scored on all frames seen): no update's work grows with the length of the stream. A
+lost frame recomputes the nodes' covariance path for the new pattern
 (the frames before it keep theirs).
 """
 
@@ -132,17 +134,20 @@ class ContinuousGoalSMC:
     :param seed: the random seed.
     :param ess_threshold: resample when the ESS falls below this fraction of N.
     :param moves: Metropolis-Hastings moves of each particle after each resampling.
-    :param move_spread: frames over which a resampling's moves are spread (1: all at once).
+    :param move_spread: the moves after a resampling go in this many batches of particles.
+    :param move_budget: frames a batch's proposals are scored on per update (a batch catches up
+        with the frames so far over several updates, so no update scores more than this).
 
     ``update(frame)`` takes one observed frame (m,) (NaN: lost) and returns :meth:`summary`.
     """
 
     def __init__(self, tables: AtlasTables, particles: int = 2000, seed: int = 0, ess_threshold: float = 0.5,
-                 moves: int = 1, move_spread: int = 8):
+                 moves: int = 1, move_spread: int = 4, move_budget: int = 40):
         if particles < 2:
             raise ValueError(f"ContinuousGoalSMC: needs at least 2 particles, got {particles}")
-        if not 0 < ess_threshold <= 1 or moves < 0 or move_spread < 1:
-            raise ValueError("ContinuousGoalSMC: ess_threshold in (0, 1], moves >= 0, move_spread >= 1")
+        if not 0 < ess_threshold <= 1 or moves < 0 or move_spread < 1 or move_budget < 2:
+            raise ValueError("ContinuousGoalSMC: ess_threshold in (0, 1], moves >= 0, move_spread >= 1, "
+                             "move_budget >= 2")
         self.tables, self.N = tables, int(particles)
         self.rng = np.random.default_rng(seed)
         a = tables.atlas
@@ -152,7 +157,9 @@ class ContinuousGoalSMC:
         self.loglik = np.zeros(self.N)
         self.delta = np.zeros((self.N, tables.nx))
         self.ess_threshold, self.moves, self.move_spread = ess_threshold, int(moves), int(move_spread)
+        self.move_budget = int(move_budget)
         self.pending = np.zeros(0, dtype=np.int64)
+        self.job = None
         self.y, self.seen = [], []
         self.resamplings, self.accepted, self.proposed = 0, 0, 0
         self.W = blend_matrix(a, self.xy)
@@ -183,10 +190,12 @@ class ContinuousGoalSMC:
         self.loglik += ll
         if self.ess() < self.ess_threshold * self.N:
             self._resample()
-        if len(self.pending):
+        if self.job is None and len(self.pending):
             share = -(-self.N * self.moves // self.move_spread)
             chosen, self.pending = self.pending[:share], self.pending[share:]
-            self._move(rows, chosen)
+            self.job = self._propose(chosen)
+        if self.job is not None:
+            self._advance(rows)
         return self.summary()
 
     def _resample(self):
@@ -199,23 +208,35 @@ class ContinuousGoalSMC:
         self.logw = np.zeros(self.N)
         self.resamplings += 1
         self.pending = np.concatenate([self.rng.permutation(self.N) for _ in range(self.moves)])
+        self.job = None                                   # a move under way was for the old particles
         self.W = blend_matrix(self.tables.atlas, self.xy)
 
-    def _move(self, rows, chosen):
-        """One Metropolis-Hastings move of the particles ``chosen``, scored on every frame so far
-        (uniform prior, symmetric proposal: accept with ``min(1, p(y | g') / p(y | g))``)."""
-        y, seen = np.asarray(self.y), np.asarray(self.seen)
+    def _propose(self, chosen) -> dict:
+        """Proposals for the particles ``chosen`` (a Gaussian random walk scaled by the particles'
+        spread, reflected into the rectangle: symmetric), to be scored by :meth:`_advance`."""
         scale = 2.38 / math.sqrt(2) * np.maximum(self.xy.std(0), 1e-4)
         prop = self.xy[chosen] + scale * self.rng.standard_normal((len(chosen), 2))
-        prop = np.where(prop < self.lo, 2 * self.lo - prop, prop)                  # reflect: symmetric
+        prop = np.where(prop < self.lo, 2 * self.lo - prop, prop)
         prop = np.where(prop > self.hi, 2 * self.hi - prop, prop)
         prop = np.clip(prop, self.lo, self.hi)
-        W = blend_matrix(self.tables.atlas, prop)
-        delta = np.zeros((len(chosen), self.tables.nx))
-        ll = np.zeros(len(chosen))
-        for t in range(len(y)):
-            step, delta = _frame_step(self.tables, rows[t], W, delta, y[t], bool(seen[t]))
-            ll += step
+        return {"chosen": chosen, "prop": prop, "W": blend_matrix(self.tables.atlas, prop),
+                "delta": np.zeros((len(chosen), self.tables.nx)), "ll": np.zeros(len(chosen)), "scored": 0}
+
+    def _advance(self, rows):
+        """Score the move under way on at most ``move_budget`` more frames; once it has caught up
+        with every frame so far, accept each proposal with ``min(1, p(y | g') / p(y | g))`` (uniform
+        prior, symmetric proposal; both sides scored on all frames so far)."""
+        job = self.job
+        end = min(self.frame, job["scored"] + self.move_budget)
+        for t in range(job["scored"], end):
+            step, job["delta"] = _frame_step(self.tables, rows[t], job["W"], job["delta"], self.y[t],
+                                             self.seen[t])
+            job["ll"] += step
+        job["scored"] = end
+        if end < self.frame:
+            return
+        self.job = None
+        chosen, prop, ll, delta = job["chosen"], job["prop"], job["ll"], job["delta"]
         accept = np.log(self.rng.random(len(chosen))) < ll - self.loglik[chosen]
         moved = chosen[accept]
         self.xy[moved], self.loglik[moved], self.delta[moved] = prop[accept], ll[accept], delta[accept]

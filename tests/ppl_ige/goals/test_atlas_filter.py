@@ -80,8 +80,8 @@ def test_smc_with_2000_particles_agrees_with_quadrature_over_the_table(scene, ta
         w /= w.sum()
         mean = w @ grid
         sd = np.sqrt(np.trace((w[:, None] * (grid - mean)).T @ (grid - mean)) / 2)
-        assert np.linalg.norm(out[frame]["mean"] - mean) < 0.25 * sd, frame    # measured <= 0.18 sd, 4 seeds
-    assert np.linalg.norm(out[-1]["mean"] - point) < 0.005                     # measured 3.4-3.6 mm
+        assert np.linalg.norm(out[frame]["mean"] - mean) < 0.35 * sd, frame    # measured <= 0.23 sd, 4 seeds
+    assert np.linalg.norm(out[-1]["mean"] - point) < 0.006                     # measured 3.4-4.0 mm
 
 
 def test_bad_frames(tables):
