@@ -54,13 +54,8 @@ class InterpolatedPlan:
     B: np.ndarray
     dt: float
 
-    @property
-    def batch_shape(self) -> tuple:
-        return self.controls.shape[:-2]
-
-    @property
-    def horizon(self) -> int:
-        return self.controls.shape[-2]
+    batch_shape = Plan.batch_shape
+    horizon = Plan.horizon
 
 
 @dataclass
