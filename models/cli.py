@@ -64,6 +64,42 @@ def finite_at_least(minimum: float):
 seed = integer_at_least(0)
 """An argparse type: a random seed, an integer >= 0."""
 
+FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
+"""The file types ``--plot`` writes (matplotlib picks the format from the suffix)."""
+
+
+def output_file(default_suffix: str, suffixes: tuple):
+    """An argparse type: a file the command will write, checked before any work.
+
+    The path gets ``default_suffix`` when it has none (``fig`` -> ``fig.png``), and the command
+    writes and prints that path. Refused, with the reason: an existing directory, a suffix not
+    in ``suffixes``, a folder that does not exist or cannot be written.
+    """
+
+    def parse(text: str) -> str:
+        import os
+        from pathlib import Path
+
+        if not text.strip():
+            raise argparse.ArgumentTypeError("needs a file name")
+        path = Path(text).expanduser()
+        if path.is_dir():
+            raise argparse.ArgumentTypeError(f"{text} is a directory, not a file to write")
+        if path.suffix == "":
+            path = path.with_name(path.name + default_suffix)
+        if path.suffix.lower() not in suffixes:
+            raise argparse.ArgumentTypeError(f"{text}: writes {', '.join(suffixes)} files, not {path.suffix}")
+        folder = path.parent if str(path.parent) else Path(".")
+        if not folder.is_dir():
+            raise argparse.ArgumentTypeError(f"{text}: the folder {folder} does not exist")
+        if not os.access(folder, os.W_OK):
+            raise argparse.ArgumentTypeError(f"{text}: the folder {folder} is not writable")
+        if path.exists() and not os.access(path, os.W_OK):
+            raise argparse.ArgumentTypeError(f"{text}: the file exists and is not writable")
+        return str(path)
+
+    return parse
+
 
 def add_command(subparsers, name: str, *, help: str, doc: str | None = None, description: str | None = None,
                 epilog: str | None = None, seed_help: str | None = None, plot_help: str | None = None,
@@ -84,7 +120,8 @@ def add_command(subparsers, name: str, *, help: str, doc: str | None = None, des
     if seed_help is not None:
         p.add_argument("--seed", type=seed, default=0, help=f"{seed_help} (default 0)")
     if plot_help is not None:
-        p.add_argument("--plot", metavar="FILE", help=plot_help)
+        p.add_argument("--plot", metavar="FILE", type=output_file(".png", FIGURE_SUFFIXES),
+                       help=f"{plot_help}; .png, .pdf or .svg (.png added when the name has none)")
     p.add_argument("--json", action="store_true", help=json_help)
     return p
 
@@ -137,7 +174,29 @@ def main(argv=None) -> int:
         return 2
     except BrokenPipeError:
         return 0
+    except INPUT_ERRORS as e:
+        print(f"error: {input_error_message(e)}", file=sys.stderr)
+        return 2
     return 0 if status is None else int(status)
+
+
+INPUT_ERRORS = (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError, MemoryError)
+"""What reading or sizing the user's input can raise anywhere below a command: reported as one
+line and exit 2, never a traceback (a command names the file and field itself where it can)."""
+
+
+def input_error_message(e: BaseException) -> str:
+    """One line for an :data:`INPUT_ERRORS` exception."""
+    if isinstance(e, RecursionError):
+        return "the input is nested too deeply to read (a JSON file of nested lists or objects?)"
+    if isinstance(e, MemoryError):
+        return "not enough memory for this input: ask for fewer frames, particles or items"
+    if isinstance(e, json.JSONDecodeError):
+        return f"not valid JSON: {e}"
+    if isinstance(e, UnicodeDecodeError):
+        return f"not UTF-8 text: {e}"
+    where = f" {e.filename}" if getattr(e, "filename", None) else ""
+    return f"cannot use{where}: {e.strerror or e}"
 
 
 if __name__ == "__main__":

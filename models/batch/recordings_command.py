@@ -16,7 +16,7 @@ import glob
 import os
 from pathlib import Path
 
-from ..cli import CliError
+from ..cli import CliError, output_file
 from ..common.goal_command import add_inference_options
 from .runner import Table, add_run_options, print_summary, run_items
 
@@ -39,7 +39,7 @@ def register_batch(subparsers, add_command) -> None:
         p.add_argument("--observations", metavar="DIR|GLOB", required=True,
                        help="a folder (its *.csv files) or a glob pattern of recordings (quote it)")
         p.add_argument("--scene", metavar="FILE.json", help="scene file (default: the built-in scene)")
-        p.add_argument("--per-frame", metavar="FILE.csv",
+        p.add_argument("--per-frame", metavar="FILE.csv", type=output_file(".csv", (".csv",)),
                        help="also write the long table: file, frame, goal, p (every frame's posterior)")
         add_inference_options(p)
         p.add_argument("--timing", choices=("free", "fixed"), default="free",

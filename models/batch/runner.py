@@ -12,14 +12,15 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
-from ..cli import CliError, integer_at_least
+from ..cli import CliError, integer_at_least, output_file
 
 __all__ = ["add_run_options", "Table", "run_items"]
 
 
 def add_run_options(p, out_help: str) -> None:
     """``--out``, ``--resume``, ``--overwrite``, ``--scheduler`` and ``--workers``."""
-    p.add_argument("--out", metavar="FILE.csv", required=True, help=out_help)
+    p.add_argument("--out", metavar="FILE.csv", required=True, type=output_file(".csv", (".csv",)),
+                   help=f"{out_help} (.csv added when the name has none)")
     p.add_argument("--resume", action="store_true",
                    help="continue --out: skip the items already in it (the options must be the same)")
     p.add_argument("--overwrite", action="store_true", help="replace an existing --out")
