@@ -51,6 +51,30 @@ def _number_at_least(convert, minimum, what: str):
     return parse
 
 
+def _number_between(convert, minimum, maximum, what: str, why: str):
+    """An argparse type: ``convert(text)``, finite and in [``minimum``, ``maximum``]; above the
+    maximum the message says ``why``."""
+    at_least = _number_at_least(convert, minimum, what)
+
+    def parse(text: str):
+        value = at_least(text)
+        if value > maximum:
+            raise argparse.ArgumentTypeError(f"must be at most {maximum:g} ({why}), got {text!r}")
+        return value
+
+    return parse
+
+
+def integer_between(minimum: int, maximum: int, why: str):
+    """An argparse type: an integer in [``minimum``, ``maximum``] (``why`` the maximum's reason)."""
+    return _number_between(int, minimum, maximum, "an integer", why)
+
+
+def finite_between(minimum: float, maximum: float, why: str):
+    """An argparse type: a number in [``minimum``, ``maximum``] (``why`` the maximum's reason)."""
+    return _number_between(float, minimum, maximum, "a finite number", why)
+
+
 def integer_at_least(minimum: int):
     """An argparse type: an integer >= ``minimum``."""
     return _number_at_least(int, minimum, "an integer")

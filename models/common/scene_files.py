@@ -14,6 +14,29 @@ from typing import ClassVar
 
 from ppl_ige.descriptions import check_known_keys
 
+MAX_SCENE_FRAMES = 1000
+"""The most frames a scene may plan: the timed model keeps about 0.4 MB a frame for the
+reaching scene's plans and filter tables (16 targets x 6 durations), so 1,000 frames are about
+0.4 GB; a scene of a million frames asked for 931 GiB."""
+
+
+def checked_frames(value, maximum: int = MAX_SCENE_FRAMES) -> int:
+    """A scene's ``frames`` as an int in 2..``maximum``, or a ValueError that says what it got.
+
+    :raises ValueError: text (``"120"``), a bool, a fraction, a non-finite number, or out of range.
+    """
+    import math
+
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ValueError(f"scene: frames must be a whole number (2..{maximum}), got {type(value).__name__} "
+                         f"{value!r}")
+    if not math.isfinite(value) or value != int(value):
+        raise ValueError(f"scene: frames must be a whole number (2..{maximum}), got {value!r}")
+    if not 2 <= value <= maximum:
+        raise ValueError(f"scene: frames must be 2..{maximum} (the timed model keeps about 0.4 MB of plans "
+                         f"and filter tables a frame), got {int(value)}")
+    return int(value)
+
 
 def read_scene_json(path) -> dict:
     """The JSON object in ``path`` (a path or a package resource); ``ValueError`` with a one-line

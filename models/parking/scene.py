@@ -29,7 +29,7 @@ import torch
 
 from ppl_ige.distributions import MotionNoise, Sensor
 from ppl_ige.goals import DiscreteGoals
-from ppl_ige.models.common.scene_files import JsonScene
+from ppl_ige.models.common.scene_files import JsonScene, checked_frames
 from ppl_ige.physics.car import CAR_SITES, CarDescription, car_body
 from ppl_ige.planning.ilqg import ILQG
 from ppl_ige.planning.tasks import ParkingCosts, ParkTask
@@ -100,9 +100,7 @@ class ParkingScene(DiscreteGoals, JsonScene):
         h = self.aisle_half_width
         if not (np.isfinite(h) and h > 0 and np.isfinite(self.aisle_y)):
             raise ValueError("scene: aisle_half_width must be > 0 and aisle_y finite")
-        if int(self.frames) != self.frames or self.frames < 2:
-            raise ValueError(f"scene: frames must be an integer >= 2, got {self.frames}")
-        self.frames = int(self.frames)
+        self.frames = checked_frames(self.frames)
         self.control_noise = self._noise_pair(self.control_noise, "control_noise")
         if self.filter_control_noise is not None:
             self.filter_control_noise = self._noise_pair(self.filter_control_noise, "filter_control_noise")

@@ -25,7 +25,7 @@ import torch
 
 from ppl_ige.distributions import MotionNoise, Sensor
 from ppl_ige.goals import DiscreteGoals
-from ppl_ige.models.common.scene_files import JsonScene
+from ppl_ige.models.common.scene_files import JsonScene, checked_frames
 from ppl_ige.physics.arm import ArmDescription, build_arm
 from ppl_ige.planning.tasks import ReachTask
 
@@ -126,9 +126,7 @@ class ReachingScene(DiscreteGoals, JsonScene):
         self.sites = tuple(str(s) for s in self.sites)
         if not self.sites:
             raise ValueError("scene: sites must name at least one tracked point")
-        if int(self.frames) != self.frames or self.frames < 2:
-            raise ValueError(f"scene: frames must be an integer >= 2, got {self.frames}")
-        self.frames = int(self.frames)
+        self.frames = checked_frames(self.frames)
         for k in ("observation_noise", "control_noise", "state_noise", "filter_control_noise"):
             v = getattr(self, k)
             if v is None and k == "filter_control_noise":
