@@ -58,7 +58,7 @@ def test_scene_json_round_trip(tmp_path, scene):
     (lambda d: d.update(goal_prior=[0.5] * 16), "goal_prior"),
     (lambda d: d["arm"].update(forearm_length=-1), "bad arm description"),
     (lambda d: d.update(frames=1), "frames"),
-    (lambda d: d.update(frames=None), "wrong type"),
+    (lambda d: d.update(frames=None), r"frames must be a whole number \(2..1000\), got NoneType None"),
     (lambda d: d.update(start_pose=[0.0, 0.1]), "start_pose needs 6"),
     (lambda d: d.update(filter_control_noise=-1.0), "filter_control_noise"),
     (lambda d: d.update(sites=[]), "at least one"),
