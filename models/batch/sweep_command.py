@@ -18,8 +18,8 @@ Examples::
 
 from __future__ import annotations
 
-from ..cli import CliError, finite_between, integer_at_least, integer_between
-from ..grid_games.command import MAX_BETA, MAX_ROUNDS
+from ..cli import CliError, integer_at_least
+from ..grid_games.command import beta_type, norm_bonus_type, rounds_type
 from ..grid_games.constants import BETA, NORM_WEIGHT
 from .runner import Table, add_run_options, print_summary, run_items
 
@@ -61,17 +61,12 @@ def register_sweeps(subparsers, add_command) -> None:
     p.add_argument("--games", default="A,B,C,D", metavar="A,B,C,D", help="the games (default all four)")
     p.add_argument("--seeds", required=True, metavar="0:N|LIST",
                    help="the seeds: 0:N (0..N-1) or a list 0,3,7")
-    p.add_argument("--rounds", type=integer_between(1, MAX_ROUNDS, "a round is about 0.3 ms of play"),
-                   default=30, help="rounds per match (default 30)")
+    p.add_argument("--rounds", type=rounds_type, default=30, help="rounds per match (default 30)")
     p.add_argument("--lesion", choices=["only-cooperate", "only-compete"], default=None,
                    help="fix both players' intention (the paper's lesioned models)")
-    p.add_argument("--beta", type=finite_between(0, MAX_BETA, "beyond it every policy is already "
-                                                          "deterministic"),
-                   default=BETA,
+    p.add_argument("--beta", type=beta_type, default=BETA,
                    help=f"inverse temperature of the Boltzmann policies (default {BETA:g})")
-    p.add_argument("--norm-bonus", type=finite_between(0, MAX_BETA, "a bonus that large overflows the "
-                                                                "softmax"),
-                   default=NORM_WEIGHT,
+    p.add_argument("--norm-bonus", type=norm_bonus_type, default=NORM_WEIGHT,
                    help=f"weight of the norm bonus (default {NORM_WEIGHT:g}; 0: no norms)")
     add_run_options(p, "the results: one row per (game, seed)")
     p.set_defaults(func=run_grid_games)

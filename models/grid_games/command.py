@@ -13,6 +13,15 @@ MAX_BETA = 1e4
 """The largest inverse temperature (and norm bonus): at 10^4 every policy is deterministic to
 machine precision, and 10^308 overflowed to NaN probabilities."""
 
+rounds_type = integer_between(1, MAX_ROUNDS, "a round is about 0.3 ms of play and 1 KB of output; more is "
+                                             "a run without end")
+"""The argparse type of ``--rounds`` (``grid-game`` and ``sweep grid-game``)."""
+beta_type = finite_between(0, MAX_BETA, "beyond it every policy is already deterministic, and beta x Q "
+                                        "overflows")
+"""The argparse type of ``--beta``."""
+norm_bonus_type = finite_between(0, MAX_BETA, "a bonus that large overflows the players' softmax")
+"""The argparse type of ``--norm-bonus``."""
+
 
 def register(subparsers) -> None:
     """Add the ``grid-game`` command.
@@ -29,20 +38,14 @@ def register(subparsers) -> None:
                     plot_help="write a figure of P(blue cooperates) and P(yellow cooperates) over the moves "
                               "(PNG, ...)")
     p.add_argument("game", choices=["A", "B", "C", "D"], help="A, B: coordination games; C, D: dilemmas")
-    p.add_argument("--rounds", type=integer_between(1, MAX_ROUNDS, "a round is about 0.3 ms of play and 1 KB "
-                                                               "of output; more is a run without end"),
-                   default=None,
+    p.add_argument("--rounds", type=rounds_type, default=None,
                    help="rounds to play (default 30; not with --observe)")
     p.add_argument("--lesion", choices=["only-cooperate", "only-compete"], default=None,
                    help="fix both players' intention (the paper's lesioned models); with --observe, the "
                         "observer's model (default the full model, whatever the file's lesion)")
-    p.add_argument("--beta", type=finite_between(0, MAX_BETA, "beyond it every policy is already "
-                                                          "deterministic, and beta x Q overflows"),
-                   default=BETA,
+    p.add_argument("--beta", type=beta_type, default=BETA,
                    help=f"inverse temperature of the Boltzmann policies (default {BETA:g})")
-    p.add_argument("--norm-bonus", type=finite_between(0, MAX_BETA, "a bonus that large overflows the "
-                                                                "players' softmax"),
-                   default=NORM_WEIGHT,
+    p.add_argument("--norm-bonus", type=norm_bonus_type, default=NORM_WEIGHT,
                    help="weight of the norm bonus (counts of past joint actions, each round counted by the "
                         f"posterior that both cooperated, added to the joint Q; default {NORM_WEIGHT:g}, 0: "
                         "no norms)")

@@ -241,7 +241,7 @@ class PlanAtlas:
         arrays = {k: np.einsum("nc,nc...->n...", w, self.arrays[k][idx]) for k in self._ARRAYS}
         return InterpolatedPlan(dt=self.dt, **arrays)
 
-    def node_plan(self) -> Plan:
+    def node_plan(self) -> InterpolatedPlan:
         """The nodes' own plans as one batched plan-like object (n_nodes,)."""
         return InterpolatedPlan(dt=self.dt, **self.arrays)
 
