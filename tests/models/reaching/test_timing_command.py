@@ -46,7 +46,7 @@ def test_a_simulated_reach_reports_its_timing(capsys):
     simulated = min(t["grid"]["durations_s"], key=lambda d: abs(np.log(d / 0.5)))
     assert t["duration_s"]["interval"][0] <= simulated <= t["duration_s"]["interval"][1]
     assert t["onset_s"]["interval"][0] <= 0.3 <= t["onset_s"]["interval"][1]
-    assert abs(t["duration_s"]["mean"] - simulated) < 0.05 and abs(t["onset_s"]["mean"] - 0.3) < 0.05
+    assert abs(t["duration_s"]["mean"] - simulated) < 0.005 and abs(t["onset_s"]["mean"] - 0.3) < 0.005
     post = np.array(out["posterior"])
     assert post.shape == (out["observed_frames"], 16) and post[-1].argmax() == 13
 

@@ -162,8 +162,8 @@ def test_the_posterior_over_timing_concentrates_on_the_truth(scene, timed, goal,
     y = timed_observations(scene, timed, goal, j, onset, frames=onset + D + 20, seed=goal + 7 * j)
     post = timed_posterior(scene, y, timed)
     assert post.goal[-1].argmax() == goal
-    assert post.duration[-1, j] > 0.95
-    assert post.onset[-1, timed.grid.onsets.index(onset)] > 0.95
+    assert post.duration[-1, j] > 0.999                                  # measured 1 - 1e-11 or closer
+    assert post.onset[-1, timed.grid.onsets.index(onset)] > 0.999
 
 
 def test_a_hold_is_a_fixed_point_that_pulls_back(scene, timed):
