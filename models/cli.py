@@ -22,6 +22,8 @@ import json
 import math
 import sys
 
+from ppl_ige.validation.errors import InputFileError, LimitError
+
 FAMILIES = ("reaching", "parking", "btom", "grid_games", "coordination", "manipulation", "batch")
 """The model families whose ``ppl_ige.models.<family>.command`` modules register a command."""
 
@@ -200,6 +202,9 @@ def main(argv=None) -> int:
         return 0
     except INPUT_ERRORS as e:
         print(f"error: {input_error_message(e)}", file=sys.stderr)
+        return 2
+    except (InputFileError, LimitError) as e:
+        print(f"error: {e}", file=sys.stderr)
         return 2
     return 0 if status is None else int(status)
 

@@ -18,7 +18,8 @@ Examples::
 
 from __future__ import annotations
 
-from ..cli import CliError, integer_at_least
+from ..btom.command import BOOT_REASON, MAX_BOOT
+from ..cli import CliError, integer_between
 from ..grid_games.command import beta_type, norm_bonus_type, rounds_type
 from ..grid_games.constants import BETA, NORM_WEIGHT
 from .runner import Table, add_run_options, print_summary, run_items
@@ -48,7 +49,7 @@ def register_sweeps(subparsers, add_command) -> None:
     p.add_argument("--data", metavar="DIR",
                    help="BToM data directory (default: $PPL_IGE_DATA, else where `ppl-ige data fetch` "
                         "puts them)")
-    p.add_argument("--boot", type=integer_at_least(0), default=0,
+    p.add_argument("--boot", type=integer_between(0, MAX_BOOT, BOOT_REASON), default=0,
                    help="bootstrap resamples of the subjects for r's 95%% interval (default 0: none)")
     add_run_options(p, "the results: one row per (model, beta)")
     p.set_defaults(func=run_food_trucks)

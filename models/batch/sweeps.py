@@ -33,13 +33,18 @@ GRID_TOLERANCE = 1e-9
 
 
 def _positive_beta(text: str) -> float:
-    """One beta: a finite number > 0."""
+    """One beta: a finite number in (0, :data:`~ppl_ige.models.btom.command.MAX_BETA`]."""
+    from ppl_ige.models.btom.command import MAX_BETA
+
     try:
         value = float(text)
     except ValueError:
         raise ValueError(f"{text.strip()!r} is not a number") from None
     if not (math.isfinite(value) and value > 0):
         raise ValueError(f"every beta must be a finite number > 0, got {text.strip()!r}")
+    if value > MAX_BETA:
+        raise ValueError(f"every beta must be at most {MAX_BETA:g}, got {text.strip()!r} (beyond it the agent's "
+                         "softmax is already a hard max, and larger values overflow)")
     return value
 
 

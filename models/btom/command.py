@@ -15,10 +15,22 @@ from __future__ import annotations
 import math
 import sys
 
-from ..cli import CliError, add_command, integer_at_least, print_json, save_figure, seed
+from ..cli import CliError, add_command, integer_between, print_json, save_figure, seed
 
 WORLD_NAMES = {"L": 0, "M": 1, "none": 2}
 DEFAULT_BETA = {1: 2.5, 2: 1.5}
+
+
+MAX_BETA = 1e4
+"""The largest action-noise beta: at 1e4 the agent's softmax over action values is already a hard
+max in double precision (Experiment 1 scenario 1's posteriors at 1e3 and 1e4 agree to 1e-5);
+at 1e308 the values overflow and every move has probability 0."""
+MAX_BOOT = 100_000
+"""The most bootstrap resamples of ``--compare-people``: the bootstrap draws a (resamples x
+subjects) matrix of indices and one of counts (``against_people._bootstrap_weights``), 8 bytes
+each, so 100,000 resamples of Experiment 2's 176 subjects hold 0.28 GB."""
+BOOT_REASON = ("the bootstrap holds two resamples x subjects matrices: 100,000 of Experiment 2's "
+               "176 subjects are 0.28 GB")
 
 
 def register(subparsers) -> None:
@@ -51,7 +63,7 @@ def register(subparsers) -> None:
     p.add_argument("--people", metavar="FILE.csv",
                    help="people's judgments in the long CSV format (default: the release's, from the data "
                         "directory)")
-    p.add_argument("--boot", type=integer_at_least(1), default=1000,
+    p.add_argument("--boot", type=integer_between(1, MAX_BOOT, BOOT_REASON), default=1000,
                    help="bootstrap resamples of the subjects (with --compare-people; default 1000)")
     p.add_argument("--seed", type=seed, default=0, help="seed of the bootstrap (default 0)")
     p.set_defaults(func=run)
@@ -59,8 +71,9 @@ def register(subparsers) -> None:
 
 def _check(args) -> float:
     beta = DEFAULT_BETA[args.experiment] if args.beta is None else args.beta
-    if not (math.isfinite(beta) and beta > 0):
-        raise CliError(f"--beta must be a number > 0, got {beta}")
+    if not (math.isfinite(beta) and 0 < beta <= MAX_BETA):
+        raise CliError(f"--beta must be a number in (0, {MAX_BETA:g}], got {beta} (beyond it the agent's "
+                       "softmax is already a hard max in double precision, and larger values overflow)")
     if args.compare_people:
         options = (("--scenario", args.scenario), ("--path", args.path), ("--world", args.world),
                    ("--layout", args.layout))

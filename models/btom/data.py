@@ -18,7 +18,6 @@ the file: :class:`DataNotFound` for a missing file, ``ValueError`` for one that 
 
 from __future__ import annotations
 
-import json
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -82,26 +81,32 @@ def find_data_dir(explicit: str | os.PathLike | None = None) -> Path:
 
 
 def read_json(path: str | os.PathLike, needed_by: str = "") -> dict:
-    """One data file, parsed.
+    """One data file, parsed and checked whole against its format's schema
+    (:data:`.data_schemas.DATA_FILE_SCHEMAS`, by file name, and
+    :func:`.data_schemas.check_cross_references`) before any model reads it. A file of another
+    name is only read strictly (no NaN, Infinity or repeated keys).
 
     :param path: the file.
     :param needed_by: what needs it, for the message of a missing file (e.g. "Experiment 2
         needs exp2_stimuli.json, exp2_reference_predictions.json").
     :returns: the parsed JSON object.
     :raises DataNotFound: (one line, naming the file) if it does not exist.
-    :raises ValueError: (one line, naming the file) if it is not valid JSON, e.g. truncated.
+    :raises ValueError: (one line, naming the file and the field:
+        :class:`~ppl_ige.validation.InputFileError`) if it is not valid JSON, e.g. truncated, or
+        not of its format (a key missing, a value of the wrong type or out of range, a list
+        cut short).
     """
+    from ppl_ige.validation import read_json_file
+
+    from .data_schemas import DATA_FILE_SCHEMAS, check_cross_references
+
     path = Path(path)
     if not path.is_file():
         raise DataNotFound(f"{path} is missing" + (f" ({needed_by})" if needed_by else ""))
-    try:
-        with open(path) as fh:
-            return json.load(fh)
-    except json.JSONDecodeError as e:
-        raise ValueError(f"{path} is not valid JSON ({e.msg} at line {e.lineno}, column {e.colno}); "
-                         "is it truncated?") from None
-    except UnicodeDecodeError as e:
-        raise ValueError(f"{path} is not valid JSON (not UTF-8 text: {e.reason})") from None
+    where = f"data file {path}"
+    document = read_json_file(path, DATA_FILE_SCHEMAS.get(path.name), "data file")
+    check_cross_references(path.name, document, where)
+    return document
 
 
 def _load(cls, data_dir, names: tuple, experiment: int):

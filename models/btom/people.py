@@ -236,26 +236,34 @@ def _parse_row(row: dict, where: str) -> tuple:
     return experiment, quantity, scenario, option, subject, _parse_rating(row["rating"], where)
 
 
+MAX_JUDGMENT_ROWS = 1_000_000
+"""The most rows a judgments file may have (the release's largest, Experiment 2's, has 20,064)."""
+
+
 def _read_rows(path: Path) -> dict:
     """The file's ratings, ``{(quantity, scenario, option, subject): rating}``, and its experiment."""
-    with open(path, newline="") as fh:
-        reader = csv.DictReader(fh)
-        missing = [c for c in CSV_COLUMNS if c not in (reader.fieldnames or [])]
-        if missing:
-            raise ValueError(f"{path}: missing column(s) {', '.join(missing)} (need {','.join(CSV_COLUMNS)})")
-        cells, experiments = {}, set()
-        for line, row in enumerate(reader, start=2):
-            where = f"{path} line {line}"
-            if None in row or any(row[c] is None for c in CSV_COLUMNS):
-                raise ValueError(f"{where}: expected {len(reader.fieldnames)} fields")
-            experiment, *key, rating = _parse_row(row, where)
-            experiments.add(experiment)
-            if len(experiments) > 1:
-                raise ValueError(f"{where}: one experiment per file, found {sorted(experiments)}")
-            if tuple(key) in cells:
-                raise ValueError(f"{where}: duplicate row for quantity {key[0]}, scenario {key[1]}, "
-                                 f"option {key[2]}, subject {key[3]}")
-            cells[tuple(key)] = rating
+    from ppl_ige.validation import read_csv_rows
+
+    rows = read_csv_rows(path, "people's judgments", max_rows=MAX_JUDGMENT_ROWS,
+                         too_many=f"more than {MAX_JUDGMENT_ROWS:,} rows of ratings")
+    fieldnames = [c.strip() for c in rows[0][1]] if rows else []
+    missing = [c for c in CSV_COLUMNS if c not in fieldnames]
+    if missing:
+        raise ValueError(f"{path}: missing column(s) {', '.join(missing)} (need {','.join(CSV_COLUMNS)})")
+    cells, experiments = {}, set()
+    for line, cells_of_row in rows[1:]:
+        where = f"{path} line {line}"
+        if len(cells_of_row) != len(fieldnames):
+            raise ValueError(f"{where}: expected {len(fieldnames)} fields, got {len(cells_of_row)}")
+        row = dict(zip(fieldnames, cells_of_row))
+        experiment, *key, rating = _parse_row(row, where)
+        experiments.add(experiment)
+        if len(experiments) > 1:
+            raise ValueError(f"{where}: one experiment per file, found {sorted(experiments)}")
+        if tuple(key) in cells:
+            raise ValueError(f"{where}: duplicate row for quantity {key[0]}, scenario {key[1]}, "
+                             f"option {key[2]}, subject {key[3]}")
+        cells[tuple(key)] = rating
     if not cells:
         raise ValueError(f"{path}: no ratings")
     return {"experiment": experiments.pop(), "cells": cells}

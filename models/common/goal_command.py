@@ -42,6 +42,51 @@ def add_timing_options(p, what: str = "movement") -> None:
                    help=f"seconds at rest before the simulated {what} (default 0)")
 
 
+def add_reachability_option(p, what: str = "goal") -> None:
+    """``--allow-unreachable``: infer even when a goal is out of the body's reach."""
+    p.add_argument("--allow-unreachable", action="store_true",
+                   help=f"infer even if a {what} is out of reach (it is marked in the JSON's "
+                        f"\"unreachable\"); without it such a {what} is an error")
+
+
+def unreachable_before_planning(scene) -> list[dict]:
+    """Goals beyond anything the body can reach, by bounded inverse kinematics from the start pose
+    (``scene.reachability()``, where the scene has one): ``[{"goal", "beyond_m"}]``."""
+    import numpy as np
+
+    if not hasattr(scene, "reachability"):
+        return []
+    r = scene.reachability()
+    far = np.flatnonzero(~np.asarray(r.reachable))
+    return [{"goal": int(k), "beyond_m": float(r.distance[k])} for k in far]
+
+
+def unreached_plans(scene, plan, known=()) -> list[dict]:
+    """Goals whose plan at the scene's own horizon stops farther than ``scene.miss_tolerance``
+    metres from them, other than the goals in ``known``: ``[{"goal", "miss_m"}]``."""
+    import numpy as np
+
+    err = np.asarray(plan.final_error).reshape(-1)
+    return [{"goal": int(k), "miss_m": float(err[k])} for k in np.flatnonzero(err > scene.miss_tolerance)
+            if int(k) not in known]
+
+
+def refuse_unreachable(scene, unreachable: list[dict], what: str) -> None:
+    """A :class:`CliError` naming the unreachable goals (``--allow-unreachable`` infers anyway)."""
+    far = [u for u in unreachable if "beyond_m" in u]
+    short = [u for u in unreachable if "miss_m" in u]
+    parts = []
+    if far:
+        parts.append(f"{what}s {[u['goal'] for u in far]} are out of reach (up to "
+                     f"{max(u['beyond_m'] for u in far):.3g} m beyond what the body reaches from its start, "
+                     "joints within their ranges)")
+    if short:
+        parts.append(f"the plans to {what}s {[u['goal'] for u in short]} stop up to "
+                     f"{max(u['miss_m'] for u in short):.3g} m short (more than {scene.miss_tolerance:g} m)")
+    raise CliError("; ".join(parts) + f": a posterior over {what}s the body cannot get to is meaningless; "
+                   "move them, check the units (metres), or pass --allow-unreachable to infer anyway")
+
+
 def max_recording_frames(scene) -> int:
     """The most frames a recording of ``scene`` may have: :data:`MAX_RECORDING_S` (at least the scene's)."""
     return max(int(scene.frames), int(round(MAX_RECORDING_S / scene.body.dt)) + 1)
@@ -58,39 +103,18 @@ def read_frames_csv(path: str, columns: tuple, frames: int, option: str = "--obs
     NaN cells where tracking was lost. Returns an (n, len(columns)) float array, NaN where lost.
 
     :param limit: what ``frames`` is, for the message (``{frames}`` is filled in).
-    :raises CliError: unreadable file, wrong header, a row of the wrong length, a cell that is
-        not a finite number, more rows than ``frames``, or no usable row.
+    :raises CliError: any problem of :func:`ppl_ige.validation.read_number_table` (unreadable
+        or oversized file, wrong header, a row of the wrong length, a cell that is not a finite
+        number, more rows than ``frames``), or no usable row.
     """
-    import csv
-
     import numpy as np
 
+    from ppl_ige.validation import InputFileError, read_number_table
+
     try:
-        with open(path, newline="", encoding="utf-8-sig") as f:
-            rows = list(csv.reader(f))
-    except FileNotFoundError:
-        raise CliError(f"{option}: no such file {path}") from None
-    except (OSError, UnicodeDecodeError) as e:
-        raise CliError(f"{option}: cannot read {path}: {e}") from None
-    rows = [r for r in rows if r]
-    want = ",".join(columns)
-    if not rows:
-        raise CliError(f"{option} {path}: empty file (expected a header {want})")
-    header = [c.strip().lower() for c in rows[0]]
-    if header != list(columns):
-        raise CliError(f"{option} {path}: the header must be {want}, got {','.join(rows[0])}")
-    body = rows[1:]
-    if len(body) > frames:
-        raise CliError(f"{option} {path}: {len(body)} rows, more than {limit.format(frames=frames)}")
-    out = np.full((len(body), len(columns)), np.nan)
-    for i, r in enumerate(body):
-        if len(r) != len(columns):
-            raise CliError(f"{option} {path}: row {i + 2} has {len(r)} cells, expected {len(columns)}")
-        for j, cell in enumerate(r):
-            cell = cell.strip()
-            if cell == "" or cell.lower() == "nan":
-                continue
-            out[i, j] = finite_cell(cell, f"{option} {path}: row {i + 2}")
+        out = read_number_table(path, columns, option, frames, limit.format(frames=frames))
+    except InputFileError as e:
+        raise CliError(str(e)) from None
     if not np.isfinite(out).all(-1).any():
         raise CliError(f"{option} {path}: no usable frame (every row has an empty or NaN cell)")
     return out
@@ -181,14 +205,18 @@ def simulated_timing(scene, grid, duration_s, onset_s) -> tuple[int, int, int]:
 
 def timed_plan_and_infer(scene, observed=None, goal: int | None = None, seed: int = 0,
                          method: str = "enumerate", particles: int = 20000, timing: str = "free",
-                         duration_s=None, onset_s=None) -> dict:
+                         duration_s=None, onset_s=None, allow_unreachable: bool = False) -> dict:
     """:func:`plan_and_infer` with the timed model (``ppl_ige.goals.timing``): plan every goal at
     every duration of ``scene.timing_grid()``, simulate a movement (of ``duration_s`` after
     ``onset_s`` at rest) unless ``observed`` is given, and infer goal, duration and onset after
     every frame with the free model or (``timing="fixed"``) its fixed-timing lesion.
 
-    :returns: :func:`plan_and_infer`'s dict plus ``"timed"`` (the plans) and ``"timing_summary"``
-        (:func:`ppl_ige.goals.timing.timing_summary` at the last frame); ``"plans"`` are the
+    Goals out of reach (:func:`unreachable_before_planning`, before any plan) or whose plans stop
+    short (:func:`unreached_plans`) are a :class:`CliError` unless ``allow_unreachable``.
+
+    :returns: :func:`plan_and_infer`'s dict plus ``"timed"`` (the plans), ``"timing_summary"``
+        (:func:`ppl_ige.goals.timing.timing_summary` at the last frame) and ``"unreachable"``
+        (the goals out of reach, ``[{"goal", "beyond_m" or "miss_m"}]``); ``"plans"`` are the
         scene's own plans (its horizon).
     """
     import numpy as np
@@ -208,14 +236,21 @@ def timed_plan_and_infer(scene, observed=None, goal: int | None = None, seed: in
     if timing == "continuous" and method == "enumerate":
         raise CliError("--timing continuous has continuous latents, which enumeration cannot list: use "
                        "--method importance or --method smc")
+    check_particles(scene, method, particles, len(observed) if observed is not None else None)
     states = None
     grid = scene.timing_grid()
     if observed is None:
         j, onset, frames = simulated_timing(scene, grid, duration_s, onset_s)   # bad options before any work
+    unreachable = unreachable_before_planning(scene)
+    if unreachable and not allow_unreachable:
+        refuse_unreachable(scene, unreachable, getattr(scene, "goal_noun", scene.goal_name))
     with ige.handlers.cache():
         t0 = time.perf_counter()
         timed = plan_timed(scene, grid)
         t_plan = time.perf_counter() - t0
+        unreachable += unreached_plans(scene, timed.plans[grid.fixed_index], {u["goal"] for u in unreachable})
+        if unreachable and not allow_unreachable:
+            refuse_unreachable(scene, unreachable, getattr(scene, "goal_noun", scene.goal_name))
         if observed is None:
             if goal is None:
                 goal = int(np.random.default_rng(seed).integers(scene.n_goals))
@@ -234,7 +269,32 @@ def timed_plan_and_infer(scene, observed=None, goal: int | None = None, seed: in
         t_infer = time.perf_counter() - t0
     return {"plans": timed.plans[grid.fixed_index], "timed": timed, "goal": goal, "observed": observed,
             "states": states, "probs": probs / probs.sum(-1, keepdims=True),
-            "timing": {"plan": t_plan, "infer": t_infer}, "timing_summary": summary}
+            "timing": {"plan": t_plan, "infer": t_infer}, "timing_summary": summary,
+            "unreachable": unreachable}
+
+
+PARTICLE_FRAME_BYTES = 52
+"""Bytes a particle of importance sampling keeps per observed frame of the timed reaching model
+(measured: ``reach --method importance`` peaked at 646 MB with 5,000 particles and 856 MB with
+40,000, 6.0 KB a particle of 120 frames; SMC keeps less, 2.3 KB)."""
+
+
+def check_particles(scene, method: str, particles: int, frames: int | None = None) -> None:
+    """Refuse ``--particles`` whose memory (:data:`PARTICLE_FRAME_BYTES` a particle and frame,
+    for ``frames`` frames, default the longest recording) would exceed the memory limit
+    (:func:`ppl_ige.validation.check_memory`), before any work.
+
+    :raises CliError: with the estimate, the limit and the most particles it allows.
+    """
+    from ppl_ige.validation import LimitError, check_memory
+
+    if method == "enumerate":
+        return
+    n = max_recording_frames(scene) if frames is None else int(frames)
+    try:
+        check_memory("--particles", int(particles), PARTICLE_FRAME_BYTES * n, f"a particle of {n} frames")
+    except LimitError as e:
+        raise CliError(str(e)) from None
 
 
 def timed_posterior_by_method(scene, observed, timed, timing: str, method: str = "enumerate",

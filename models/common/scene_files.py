@@ -38,22 +38,18 @@ def checked_frames(value, maximum: int = MAX_SCENE_FRAMES) -> int:
     return int(value)
 
 
-def read_scene_json(path) -> dict:
-    """The JSON object in ``path`` (a path or a package resource); ``ValueError`` with a one-line
-    reason if it cannot be read."""
-    path = path if hasattr(path, "read_text") else Path(path)
-    try:
-        d = json.loads(path.read_text())
-    except FileNotFoundError:
-        raise ValueError(f"scene file {path} does not exist") from None
-    except IsADirectoryError:
-        raise ValueError(f"scene file {path} is a directory") from None
-    except UnicodeDecodeError:
-        raise ValueError(f"scene file {path} is not text") from None
-    except json.JSONDecodeError as e:
-        raise ValueError(f"scene file {path} is not valid JSON: {e.msg} (line {e.lineno})") from None
+def read_scene_json(path, schema: dict | None = None) -> dict:
+    """The JSON object in ``path`` (a path or a package resource), read strictly and checked whole
+    against ``schema`` (:func:`ppl_ige.validation.read_json_file`).
+
+    :raises ValueError: (an :class:`~ppl_ige.validation.InputFileError`) one line naming the file,
+        the field and what was expected.
+    """
+    from ppl_ige.validation import InputFileError, read_json_file
+
+    d = read_json_file(path, schema, "scene file")
     if not isinstance(d, dict):
-        raise ValueError(f"scene file {path} must hold a JSON object, not a {type(d).__name__}")
+        raise InputFileError(f"scene file {path} must hold a JSON object, not {type(d).__name__}")
     return d
 
 
@@ -70,21 +66,26 @@ class JsonScene:
     """
 
     builtin: ClassVar[str]
+    schema: ClassVar[dict]
 
     @classmethod
     def default(cls):
         """The built-in scene (``scenes/<builtin>`` beside the class's module)."""
         path = resources.files(sys.modules[cls.__module__].__package__).joinpath("scenes", cls.builtin)
-        return cls.from_dict(read_scene_json(path))
+        return cls.from_dict(read_scene_json(path, cls.schema))
 
     @classmethod
     def checked_fields(cls, d, required: tuple) -> dict:
-        """A copy of the scene dict ``d`` after checking its keys against the dataclass's fields.
+        """A copy of the scene dict ``d`` after checking it whole against the class's ``schema``
+        (the format's JSON Schema: keys, types, shapes and ranges) and its keys against the
+        dataclass's fields.
 
-        :param required: the keys a file must give (the others have defaults).
-        :raises ValueError: not a dict, an unknown key (the known ones are listed), or a
-            missing required key.
+        :param required: the keys a scene must give (the others have defaults).
+        :raises ValueError: the first problem, naming the field and what was expected.
         """
+        from ppl_ige.validation import check_document
+
+        check_document(d, cls.schema, "scene")
         check_known_keys(cls, d, "scene")
         missing = sorted(k for k in required if k not in d)
         if missing:
@@ -93,8 +94,13 @@ class JsonScene:
 
     @classmethod
     def load(cls, path):
-        """Read a scene from a JSON file (the format of ``to_dict``)."""
-        return cls.from_dict(read_scene_json(path))
+        """Read a scene from a JSON file (the format of ``to_dict``), checked whole first."""
+        d = read_scene_json(path, cls.schema)
+        try:
+            return cls.from_dict(d)
+        except ValueError as e:
+            message = str(e).removeprefix("scene: ")
+            raise type(e)(f"scene file {path}: {message}") from None
 
     def cache_key(self):
         """The scene's JSON, keys sorted: two scenes with the same data are the same scene."""

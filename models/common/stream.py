@@ -93,6 +93,10 @@ def parse_row(cells, columns, where: str):
     return out
 
 
+MAX_LINE_CHARS = 10_000
+"""The longest line a text stream may send (a frame of a few numbers is under 200 characters)."""
+
+
 class TextFrames:
     """Frames from a text stream (standard input): a header naming ``columns``, then one CSV
     row per frame, read one line at a time (nothing is read before it is asked for).
@@ -108,8 +112,11 @@ class TextFrames:
     def __iter__(self):
         want = ",".join(self.columns)
         line_no, header = 0, None
-        for line in iter(self.stream.readline, ""):
+        for line in iter(lambda: self.stream.readline(MAX_LINE_CHARS + 1), ""):
             line_no += 1
+            if len(line) > MAX_LINE_CHARS:
+                raise CliError(f"{self.name}: line {line_no} is longer than {MAX_LINE_CHARS:,} characters "
+                               f"(a frame is {len(self.columns)} numbers)")
             row = next(csv.reader([line]), [])
             if not row:
                 continue  # a blank line, as a file's blank rows are skipped

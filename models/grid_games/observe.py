@@ -13,7 +13,6 @@ P(blue cooperates) and P(yellow cooperates) in that round, by the model the play
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -169,6 +168,33 @@ def parse_recorded_match(data, game: MarkovGame | None = None, game_name: str | 
     return RecordedMatch(game=named, lesion=lesion if isinstance(lesion, str) else None, rounds=rounds)
 
 
+def recorded_match_schema() -> dict:
+    """The JSON Schema of a recorded match file: ``"rounds"`` (1 to the command's most rounds),
+    each with ``"moves"`` (pairs of actions, by name or 0-4) and optionally ``"states"`` (one
+    whole number per move); ``"game"`` and ``"lesion"`` optional; other keys (the rest of what
+    ``grid-game --json`` prints) allowed. What it cannot say (a state that cannot follow the
+    last, moves after a goal) :func:`parse_recorded_match` checks with the game."""
+    from ppl_ige.validation.schema_parts import array, integer, nullable, one_of_values, text, vector
+
+    from .command import MAX_ROUNDS
+    from .maps import GAME_KINDS
+
+    names = list(dict.fromkeys([*ACTIONS, *(a.lower() for a in ACTIONS)]))
+    action = {"anyOf": [one_of_values(names), integer(0, len(ACTIONS) - 1)],
+              "description": f"an action ({', '.join(ACTIONS)} or 0-{len(ACTIONS) - 1})"}
+    rnd = {"type": "object", "required": ["moves"],
+           "properties": {"moves": array(vector(2, action, "a pair [blue, yellow] of actions"), 1, 10_000,
+                                         "a list of moves, each a pair [blue, yellow] of actions"),
+                          "states": nullable(array(integer(0, None, "a state"), 1, 10_000,
+                                                   "one state per move"))},
+           "description": 'a round {"moves": [...], "states": [...]}'}
+    return {"type": "object", "required": ["rounds"],
+            "properties": {"rounds": array(rnd, 1, MAX_ROUNDS, f"a list of 1..{MAX_ROUNDS} rounds"),
+                           "game": one_of_values(sorted(GAME_KINDS), "a game's name"),
+                           "lesion": nullable(text(100, "a lesion's name"))},
+            "description": 'a recorded match {"game", "rounds": [{"moves": [...]}, ...]}'}
+
+
 def read_recorded_match(path, game: MarkovGame | str | None = None) -> RecordedMatch:
     """Read and check a recorded match: the JSON ``ppl-ige grid-game --json`` prints, or any
     file with its ``"rounds"`` and their ``"moves"`` (``"states"`` optional when no move is a
@@ -179,15 +205,9 @@ def read_recorded_match(path, game: MarkovGame | str | None = None) -> RecordedM
     :returns: the :class:`RecordedMatch`.
     :raises ValueError: (one line) for a file that cannot be read or is not a valid match of the game.
     """
-    try:
-        with open(path, encoding="utf-8") as f:
-            text = f.read()
-    except (OSError, UnicodeDecodeError) as e:
-        raise ValueError(f"cannot read {path}: {e}") from None
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as e:
-        raise ValueError(f"{path} is not JSON ({e})") from None
+    from ppl_ige.validation import read_json_file
+
+    data = read_json_file(path, recorded_match_schema(), "recorded match")
     name = None
     if isinstance(game, str):
         from .maps import make_game

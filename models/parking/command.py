@@ -12,8 +12,9 @@ its spot after it arrives. The car rolls in at speed, so there is no rest before
 (its onset is frame 0). --timing fixed is the lesion that assumes the scene's own duration;
 --duration sets the simulated drive's. With --json: spots, car_start, car_start_heading,
 car_start_speed, dt, frames, observed_frames, true_target, posterior (one row per frame),
-timing ({model, duration_s and onset_s: {mean, interval}, arrival_s, level, grid}) and
-timing_s {plan, infer}.
+timing ({model, duration_s and onset_s: {mean, interval}, arrival_s, level, grid}),
+timing_s {plan, infer} and unreachable (spots whose plan stops more than 0.5 m from them,
+[{goal, miss_m}]: an error unless --allow-unreachable).
 
 With --stream (or --stream -) the car is followed online: every spot is planned first, a line
 on stderr says "ready", then frames are read from standard input as they arrive (a header
@@ -28,6 +29,7 @@ from __future__ import annotations
 from ..cli import CliError, add_command
 from ..common.goal_command import (
     add_inference_options,
+    add_reachability_option,
     leading_goals,
     settling_line,
     timed_plan_and_infer,
@@ -55,6 +57,7 @@ def register(subparsers) -> None:
     p.add_argument("--duration", type=float, metavar="S",
                    help="the simulated drive's duration, seconds (the nearest on the model's grid; "
                         "default the scene's own)")
+    add_reachability_option(p, "spot")
     add_stream_option(p, "the car's centre and front", ",".join(CAR_COLUMNS))
     p.set_defaults(func=run)
 
@@ -99,7 +102,8 @@ def run(args) -> int:
     if args.particles < 20:
         raise CliError(f"--particles must be at least 20, got {args.particles}")
     result = timed_plan_and_infer(scene, goal=spot, seed=args.seed, method=args.method,
-                                  particles=args.particles, timing=args.timing, duration_s=args.duration)
+                                  particles=args.particles, timing=args.timing, duration_s=args.duration,
+                                  allow_unreachable=args.allow_unreachable)
     probs = result["probs"]
 
     if args.plot:
@@ -121,6 +125,7 @@ def run(args) -> int:
             "posterior": [[float(p) for p in row] for row in probs],
             "timing": result["timing_summary"],
             "timing_s": result["timing"],
+            "unreachable": result["unreachable"],
         })
     else:
         print(_summary(scene, result))

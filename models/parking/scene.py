@@ -30,6 +30,7 @@ import torch
 from ppl_ige.distributions import MotionNoise, Sensor
 from ppl_ige.goals import DiscreteGoals
 from ppl_ige.models.common.scene_files import JsonScene, checked_frames
+from ppl_ige.models.parking.scene_schema import PARKING_SCENE_SCHEMA
 from ppl_ige.physics.car import CAR_SITES, CarDescription, car_body
 from ppl_ige.planning.ilqg import ILQG
 from ppl_ige.planning.tasks import ParkingCosts, ParkTask
@@ -63,6 +64,7 @@ class ParkingScene(DiscreteGoals, JsonScene):
     """
 
     builtin: ClassVar[str] = "parking_default.json"
+    schema: ClassVar[dict] = PARKING_SCENE_SCHEMA
 
     spots: np.ndarray
     car_start: tuple
@@ -185,6 +187,10 @@ class ParkingScene(DiscreteGoals, JsonScene):
         return u
 
     goal_name: ClassVar[str] = "spot"
+    goal_noun: ClassVar[str] = "spot"
+    miss_tolerance: ClassVar[float] = 0.5
+    """Metres: a plan whose car stops farther than this from the spot's centre has not parked
+    there (the built-in lot's plans stop within 5 mm; a spot is 2.7 m wide)."""
     observation_name: ClassVar[str] = "car"
 
     @property

@@ -12,7 +12,9 @@ an onset of 0 to 0.6 s and holds the target after it arrives, so a recording may
 scene's 120 frames. --duration and --onset set the simulated reach's timing.
 
 With --json: one object with targets, hand_start, dt, frames, observed_frames, true_target,
-posterior (one row of 16 probabilities per observed frame), timing ({model, duration_s and
+posterior (one row of 16 probabilities per observed frame), unreachable (the targets out of the
+arm's reach, [{goal, beyond_m or miss_m}]: a target out of reach is an error unless
+--allow-unreachable), timing ({model, duration_s and
 onset_s: {mean, interval}, arrival_s: {mean}, level, grid}: the posterior over the reach's
 timing after the last frame, seconds, 90% intervals) and timing_s {plan, infer} ("plan": the
 wall time to plan every target at every duration from cold in this process).
@@ -42,6 +44,7 @@ from __future__ import annotations
 from ..cli import CliError, add_command, integer_at_least
 from ..common.goal_command import (
     add_inference_options,
+    add_reachability_option,
     add_timing_options,
     leading_goals,
     max_recording_frames,
@@ -88,6 +91,7 @@ def register(subparsers) -> None:
     add_inference_options(p)
     p.set_defaults(particles=None)  # 20000, or 2000 for --goals continuous (run)
     add_timing_options(p, "reach")
+    add_reachability_option(p, "target")
     add_stream_option(p)
     p.add_argument("--goals", choices=("grid", "continuous"), default="grid",
                    help="with --stream: the scene's 16 targets (grid, default), or a target anywhere on the "
@@ -234,7 +238,7 @@ def run(args) -> int:
     if observed is None and target is None:
         target = int(np.random.default_rng(args.seed).integers(N_TARGETS))
     result = timed_plan_and_infer(scene, observed, target, args.seed, args.method, args.particles,
-                                  args.timing, args.duration, args.onset)
+                                  args.timing, args.duration, args.onset, args.allow_unreachable)
     probs, timing, observed = result["probs"], result["timing"], result["observed"]
     n_seen = int(np.isfinite(observed).all(-1).sum())
 
@@ -245,9 +249,12 @@ def run(args) -> int:
         save_figure(plot_summary, args.plot, scene, probs, target, final_qpos=final)
 
     if args.json:
-        print_json(reach_record(scene, scene.hand_start(), probs, target, timing, result["timing_summary"]))
+        record = reach_record(scene, scene.hand_start(), probs, target, timing, result["timing_summary"])
+        print_json({**record, "unreachable": result["unreachable"]})
     else:
         print(_summary(scene, result, n_seen))
+        if result["unreachable"]:
+            print(f"unreachable targets (--allow-unreachable): {[u['goal'] for u in result['unreachable']]}")
         if args.plot:
             print(f"figure: {args.plot}")
     return 0

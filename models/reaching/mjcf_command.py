@@ -67,11 +67,12 @@ def read_targets_csv(path: str):
 
     :raises CliError: as :func:`read_frames_csv`, or a row with an empty or NaN cell.
     """
-    import sys
-
     import numpy as np
 
-    targets = read_frames_csv(path, ("x", "y", "z"), sys.maxsize, option="--targets")
+    from .scene_schema import MAX_TARGETS
+
+    targets = read_frames_csv(path, ("x", "y", "z"), MAX_TARGETS, option="--targets",
+                              limit=f"the {MAX_TARGETS} targets a model may have (each is planned by iLQG)")
     bad = np.flatnonzero(~np.isfinite(targets).all(-1))
     if len(bad):
         raise CliError(f"--targets {path}: row {bad[0] + 2} has an empty or NaN cell; "
@@ -86,15 +87,12 @@ def read_start_csv(path: str) -> dict:
     :raises CliError: unreadable file, no header, a repeated or empty joint name, other than
         one row of positions, a row of the wrong length, or a cell that is not a finite number.
     """
-    import csv
+    from ppl_ige.validation import InputFileError, read_csv_rows
 
     try:
-        with open(path, newline="", encoding="utf-8-sig") as f:
-            rows = [r for r in csv.reader(f) if r]
-    except FileNotFoundError:
-        raise CliError(f"--start: no such file {path}") from None
-    except (OSError, UnicodeDecodeError) as e:
-        raise CliError(f"--start: cannot read {path}: {e}") from None
+        rows = [r for _, r in read_csv_rows(path, "--start", max_rows=1000)]
+    except InputFileError as e:
+        raise CliError(str(e)) from None
     if not rows:
         raise CliError(f"--start {path}: empty file "
                        "(expected a header naming joints, then one row of positions)")

@@ -111,7 +111,12 @@ class MjcfScene(DiscreteGoals):
         :raises ValueError: an unknown key (the known ones listed), a missing ``mjcf``,
             ``site`` or ``targets``, or a bad value.
         """
+        from ppl_ige.validation import check_document
+
+        from .scene_schema import MJCF_SCENE_SCHEMA
+
         check_known_keys(cls, d, "scene")
+        check_document(d, MJCF_SCENE_SCHEMA, "scene")
         missing = [k for k in ("mjcf", "site", "targets") if k not in d]
         if missing:
             raise ValueError(f"scene: missing keys {missing}")
@@ -128,7 +133,13 @@ class MjcfScene(DiscreteGoals):
     @classmethod
     def load(cls, path) -> "MjcfScene":
         """Read a scene file (JSON); its ``mjcf`` is relative to the file's folder."""
-        return cls.from_dict(read_scene_json(path), folder=Path(path).parent)
+        from .scene_schema import MJCF_SCENE_SCHEMA
+
+        d = read_scene_json(path, MJCF_SCENE_SCHEMA)
+        try:
+            return cls.from_dict(d, folder=Path(path).parent)
+        except ValueError as e:
+            raise type(e)(f"scene file {path}: {str(e).removeprefix('scene: ')}") from None
 
     def save(self, path) -> None:
         """Write the scene as JSON."""

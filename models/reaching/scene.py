@@ -26,6 +26,7 @@ import torch
 from ppl_ige.distributions import MotionNoise, Sensor
 from ppl_ige.goals import DiscreteGoals
 from ppl_ige.models.common.scene_files import JsonScene, checked_frames
+from ppl_ige.models.reaching.scene_schema import REACHING_SCENE_SCHEMA
 from ppl_ige.physics.arm import ArmDescription, build_arm
 from ppl_ige.planning.tasks import ReachTask
 
@@ -95,6 +96,7 @@ class ReachingScene(DiscreteGoals, JsonScene):
     """
 
     builtin: ClassVar[str] = "reaching_default.json"
+    schema: ClassVar[dict] = REACHING_SCENE_SCHEMA
 
     table_height: float
     targets: np.ndarray
@@ -145,6 +147,49 @@ class ReachingScene(DiscreteGoals, JsonScene):
         if self.movement_time is not None:
             self.movement_time = _check_movement_time(self.movement_time)
             self.arrival_frames()  # every target's arrival frame must fit the scene's frames
+        problems = self.physical_problems()
+        if problems:
+            raise ValueError("scene: " + "; ".join(problems))
+
+    def physical_problems(self) -> list[str]:
+        """What makes the scene physically impossible, one reason each (empty if nothing):
+
+        - a table top at or below the floor;
+        - targets inside the table (below its top, over its footprint);
+        - a start pose outside the joints' ranges;
+        - a start pose that puts an arm segment more than 5 mm into the table (MuJoCo's
+          ``mj_geomDistance`` between each arm capsule and the table box at the start pose;
+          contacts are disabled in the simulation, so nothing else would notice).
+        """
+        import mujoco
+
+        out = []
+        if not self.table_height > 0:
+            out.append(f"the table top must be above the floor (table_height > 0), got "
+                       f"{self.table_height:g} m")
+            return out
+        m = self.body.model
+        d = mujoco.MjData(m)
+        table = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "table")
+        lo = m.geom_pos[table] - m.geom_size[table]
+        hi = m.geom_pos[table] + m.geom_size[table]
+        inside = ((self.targets[:, :2] >= lo[:2]) & (self.targets[:, :2] <= hi[:2])).all(1)
+        below = np.flatnonzero(inside & (self.targets[:, 2] < self.table_height - 1e-6))
+        if len(below):
+            out.append(f"targets {below.tolist()} lie inside the table (below its top at "
+                       f"{self.table_height:g} m)")
+        ranges = np.asarray(self.arm.joint_ranges)
+        q = np.asarray(self.start_pose)
+        off = np.flatnonzero((q < ranges[:, 0] - 1e-9) | (q > ranges[:, 1] + 1e-9))
+        if len(off):
+            out.append(f"start_pose joints {off.tolist()} lie outside their ranges {ranges[off].tolist()}")
+        d.qpos[:] = q
+        mujoco.mj_kinematics(m, d)
+        arm_geoms = [g for g in range(m.ngeom) if m.geom_bodyid[g] != 0]
+        depth = min(mujoco.mj_geomDistance(m, d, g, table, 0.1, None) for g in arm_geoms)
+        if depth < -0.005:
+            out.append(f"the start pose puts the arm {-100 * depth:.1f} cm into the table")
+        return out
 
     # --- construction and files ---------------------------------------------------------------
 
@@ -225,6 +270,10 @@ class ReachingScene(DiscreteGoals, JsonScene):
         return frames
 
     goal_name: ClassVar[str] = "goal"
+    goal_noun: ClassVar[str] = "target"
+    miss_tolerance: ClassVar[float] = 0.02
+    """Metres: a plan that stops farther than this from its target has not reached it (iLQG's
+    own tolerance is 1 cm; the built-in scene's plans end within 0.35 cm)."""
     observation_name: ClassVar[str] = "hand"
 
     def task(self, goal) -> ReachTask:
@@ -285,6 +334,17 @@ class ReachingScene(DiscreteGoals, JsonScene):
         if ((goal < 0) | (goal >= N_TARGETS)).any():
             raise ValueError("task: target indices are 0..15")
         return ReachTask(self.sites[0], self.targets[goal.numpy()])
+
+    def reachability(self):
+        """Which targets the tracked site can reach from the start pose with the joints within
+        their ranges (:func:`ppl_ige.physics.reachability.reachability`, bounded inverse
+        kinematics): ``distance`` (16,) metres beyond reach and ``reachable`` (16,) bool."""
+        from ppl_ige.physics.reachability import reachability
+
+        if "reachability" not in self._cache:
+            self._cache["reachability"] = reachability(self.body.model, self.sites[0], self.targets,
+                                                       np.asarray(self.start_pose))
+        return self._cache["reachability"]
 
     def hand_start(self) -> np.ndarray:
         """The hand's position at the start pose, (3,)."""

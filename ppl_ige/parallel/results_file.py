@@ -64,7 +64,10 @@ class ResultTable:
 
     def _read_existing(self, keep) -> list[list[str]]:
         if self.run_path.exists():
-            before = json.loads(self.run_path.read_text())
+            from ppl_ige.validation import read_json_file
+
+            before = read_json_file(self.run_path, {"type": "object", "description": "the run's options"},
+                                    "--resume: the run record")
             changed = sorted(k for k in set(before) | set(self.run) if before.get(k) != self.run.get(k))
             if changed:
                 k = changed[0]

@@ -38,6 +38,30 @@ from .tasks import ReachTask
 __all__ = ["PlanAtlas", "InterpolatedPlan"]
 
 FORMAT = "ppl_ige.PlanAtlas/1"
+
+
+def _atlas_index_schema() -> dict:
+    """The JSON Schema of an atlas's index file (``.json`` beside the ``.npz`` of arrays)."""
+    from ppl_ige.validation.schema_parts import integer, number, obj, one_of_values, text, vector
+
+    return obj(
+        {
+            "format": one_of_values([FORMAT]),
+            "lo": vector(2, number(minimum=-100, maximum=100), "the grid's [x, y] corner"),
+            "spacing": vector(2, number(above=0, maximum=10), "the grid's [dx, dy] spacing"),
+            "shape": vector(2, integer(1, 10_000, "nodes"), "the grid's [nx, ny] nodes"),
+            "height": number(minimum=-100, maximum=100, what="the table's height"),
+            "site": text(200, "a site's name"),
+            "dt": number(above=0, maximum=10, what="a control step"),
+            "check": {"type": "object", "description": "the build's check"},
+            "key": text(200, "the atlas's key"),
+        },
+        required=("format", "lo", "spacing", "shape", "height", "site", "dt", "check", "key"),
+        what="a plan atlas index",
+    )
+
+
+ATLAS_INDEX_SCHEMA = _atlas_index_schema()
 """The saved atlas's format tag (the JSON sidecar's ``format``)."""
 
 
@@ -272,13 +296,10 @@ class PlanAtlas:
 
         :raises ValueError: a missing or foreign file, or a key that does not match.
         """
+        from ppl_ige.validation import read_json_file
+
         path = Path(path).with_suffix(".npz")
-        try:
-            meta = json.loads(path.with_suffix(".json").read_text())
-        except (OSError, json.JSONDecodeError) as e:
-            raise ValueError(f"PlanAtlas.load: cannot read {path.with_suffix('.json')}: {e}") from None
-        if not isinstance(meta, dict) or meta.get("format") != FORMAT:
-            raise ValueError(f"PlanAtlas.load: {path.with_suffix('.json')} is not a {FORMAT} file")
+        meta = read_json_file(path.with_suffix(".json"), ATLAS_INDEX_SCHEMA, "plan atlas index")
         if key is not None and meta.get("key") != key:
             raise ValueError(f"PlanAtlas.load: {path} was built from another scene or planner")
         try:
@@ -286,6 +307,10 @@ class PlanAtlas:
                 arrays = {k: z[k] for k in cls._ARRAYS}
         except (OSError, KeyError, ValueError) as e:
             raise ValueError(f"PlanAtlas.load: cannot read {path}: {e}") from None
+        n = int(np.prod(meta["shape"]))
+        bad = [k for k, a in arrays.items() if a.shape[:1] != (n,) or not np.isfinite(a).all()]
+        if bad:
+            raise ValueError(f"PlanAtlas.load: {path}: arrays {bad} are not {n} finite node plans")
         return cls(
             np.asarray(meta["lo"]),
             np.asarray(meta["spacing"]),

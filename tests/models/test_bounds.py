@@ -31,11 +31,14 @@ def test_limits_of_the_grid_games(capsys, argv, message):
 
 
 @pytest.mark.parametrize("frames, message", [
-    ("120", "whole number (2..1000), got str '120'"),
-    (1000000, "frames must be 2..1000 (the timed model keeps about 0.4 MB"),
+    ("120", "frames: expected a whole number of frames 2..1000 (the timed model keeps about 0.4 MB a frame), "
+            "got '120'"),
+    (1000000, "frames: expected a whole number of frames 2..1000 (the timed model keeps about 0.4 MB a frame), "
+              "got 1000000"),
     (119.5, "got 119.5"),
-    (True, "got bool True"),
-    (1, "frames must be 2..1000"),
+    (True, "got True"),
+    (1, "frames: expected a whole number of frames 2..1000"),
+    (1e400, "Infinity is not a JSON number"),
 ])
 def test_scene_frames_are_checked_with_the_reason(capsys, tmp_path, frames, message):
     d = ReachingScene.default().to_dict()

@@ -115,12 +115,14 @@ def test_a_contest_without_states_is_an_error_naming_the_round_and_move(tmp_path
 
 
 BAD_FILES = {
-    "not json": ("{rounds: [", "not JSON"),
-    "no rounds": ({"game": "A"}, '"rounds"'),
-    "rounds not a list": ({"rounds": {"moves": []}}, '"rounds"'),
-    "round without moves": ({"rounds": [{"states": [55]}]}, '"moves"'),
-    "unknown action": ({"rounds": [{"moves": [["N", "up"]]}]}, "unknown action 'up'"),
-    "action out of range": ({"rounds": [{"moves": [[0, 5]]}]}, "unknown action 5"),
+    "not json": ("{rounds: [", "match.json is not valid JSON: Expecting property name"),
+    "no rounds": ({"game": "A"}, "match.json: missing key 'rounds'"),
+    "rounds not a list": ({"rounds": {"moves": []}}, "rounds: expected a list of 1..10000 rounds, got an object"),
+    "round without moves": ({"rounds": [{"states": [55]}]}, "missing key 'moves' in rounds[0]"),
+    "unknown action": ({"rounds": [{"moves": [["N", "up"]]}]},
+                       "rounds[0].moves[0][1]: expected one of ['N', 'S', 'E', 'W', 'stay', 'n', 's', 'e', 'w'], "
+                       "got 'up'"),
+    "action out of range": ({"rounds": [{"moves": [[0, 5]]}]}, "rounds[0].moves[0][1]: expected an action"),
     "not a pair": ({"rounds": [{"moves": [["N"]]}]}, "pair"),
     "wrong game": ({"game": "D", "rounds": [{"moves": [["N", "stay"]]}]}, "game 'D'"),
     "moves after the end": ({"rounds": [{"moves": [["N", "stay"], ["N", "stay"], ["E", "stay"], ["E", "stay"],
@@ -147,7 +149,7 @@ def test_observe_rejects_rounds_and_a_missing_file(tmp_path, capsys):
     assert main(["grid-game", "A", "--observe", path, "--rounds", "3"]) == 2
     assert main(["grid-game", "A", "--observe", str(tmp_path / "none.json")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 2 and "--rounds" in err[0] and "cannot read" in err[1]
+    assert len(err) == 2 and "--rounds" in err[0] and "none.json does not exist" in err[1]
 
 
 def test_a_hand_checked_round_in_game_a(tmp_path, capsys, tables):

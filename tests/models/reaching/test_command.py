@@ -86,7 +86,7 @@ def _write(tmp_path, name, text):
     (["--target", "4,0"], "off the 4x4 grid"),
     (["--target", "1"], "ROW,COL"),
     (["--target", "a,b"], "ROW,COL"),
-    (["--observations", "/nonexistent/obs.csv"], "no such file"),
+    (["--observations", "/nonexistent/obs.csv"], "/nonexistent/obs.csv does not exist"),
     (["--scene", "/nonexistent/scene.json"], "does not exist"),
     (["--method", "psychic"], "invalid choice"),
     (["--seed", "x"], "must be an integer >= 0"),
@@ -103,11 +103,11 @@ def test_bad_arguments(capsys, argv, message):
     ("cols.csv", "u,v\n1,2\n", "header must be x,y,z"),
     ("empty.csv", "", "empty file"),
     ("lost.csv", "x,y,z\n,,\nnan,nan,nan\n", "no usable frame"),
-    ("header_only.csv", "x,y,z\n", "no usable frame"),
+    ("header_only.csv", "x,y,z\n", "header_only.csv: no rows under the header"),
     ("word.csv", "x,y,z\n0.1,abc,0.2\n", "not a number"),
     ("short.csv", "x,y,z\n0.1,0.2\n", "has 2 cells"),
     ("inf.csv", "x,y,z\n0.1,inf,0.2\n", "not finite"),
-    ("long.csv", "x,y,z\n" + "0.1,0.2,0.8\n" * 252, "252 rows, more than the 251 frames (2.5 s of 0.01 s)"),
+    ("long.csv", "x,y,z\n" + "0.1,0.2,0.8\n" * 252, "long.csv: more rows than the 251 frames (2.5 s of 0.01 s) a recording may have"),
 ])
 def test_bad_observation_files(capsys, scene_file, tmp_path, name, text, message):
     path = _write(tmp_path, name, text)
@@ -119,12 +119,12 @@ def test_bad_observation_files(capsys, scene_file, tmp_path, name, text, message
 def test_bad_scene_and_conflicting_options(capsys, scene_file, tmp_path):
     bad = _write(tmp_path, "bad.json", json.dumps({"table_height": 0.75}))
     assert main(["reach", "--scene", bad]) == 2
-    assert "missing keys" in capsys.readouterr().err
+    assert "bad.json: missing key 'targets'" in capsys.readouterr().err
     d = R.ReachingScene.load(scene_file).to_dict()
     d["sites"] = ["nose"]
     nose = _write(tmp_path, "nose.json", json.dumps(d))
     assert main(["reach", "--scene", nose]) == 2
-    assert "unknown sites ['nose']" in capsys.readouterr().err
+    assert "nose.json: sites[0]: expected one of ['hand', 'wrist', 'elbow'], got 'nose'" in capsys.readouterr().err
     obs = _write(tmp_path, "obs.csv", "x,y,z\n0.1,0.2,0.8\n")
     assert main(["reach", "--scene", scene_file, "--target", "1,1", "--observations", obs]) == 2
     assert "exclude each other" in capsys.readouterr().err

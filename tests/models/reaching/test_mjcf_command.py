@@ -243,14 +243,14 @@ def test_bad_options(capsys, files, tmp_path):
     assert "--target must be K" in fails(capsys, *_reach(files, "--target", "1,2"))
     obs = _write(tmp_path, "obs.csv", "x,y,z\n0.2,0.0,0.01\n")
     assert "exclude each other" in fails(capsys, *_reach(files, "--target", "1", "--observations", obs))
-    assert "no such file" in fails(capsys, *_reach(files, "--start", str(tmp_path / "none.csv")))
+    assert "none.csv does not exist" in fails(capsys, *_reach(files, "--start", str(tmp_path / "none.csv")))
 
 
 def test_bad_observations(capsys, files, tmp_path):
     mm = _write(tmp_path, "mm.csv", "x,y,z\n200,0,10\n")
     assert "metres" in fails(capsys, "reach", "--scene", files["scene"], "--observations", mm)
     long = _write(tmp_path, "long.csv", "x,y,z\n" + "0.2,0.0,0.01\n" * (HORIZON + 2))
-    assert f"more than the scene's {HORIZON + 1} frames" in fails(capsys, "reach", "--scene", files["scene"],
+    assert f"more rows than the scene's {HORIZON + 1} frames" in fails(capsys, "reach", "--scene", files["scene"],
                                                                    "--observations", long)
 
 
@@ -258,10 +258,10 @@ def test_bad_scene_files(capsys, files, tmp_path):
     d = json.loads(open(files["scene"]).read())
     typo = _write(files["folder"], "typo.json", json.dumps({**d, "horizn": 5}))
     err = fails(capsys, "reach", "--scene", typo)
-    assert "unknown keys ['horizn']" in err
+    assert "typo.json: unknown key 'horizn'" in err
     del d["targets"]
     err = fails(capsys, "reach", "--scene", _write(files["folder"], "short.json", json.dumps(d)))
-    assert "missing keys ['targets']" in err
+    assert "short.json: missing key 'targets'" in err
     d = {"mjcf": "elsewhere.xml", "site": "fingertip", "targets": [[0.1, 0.1, 0.01]]}
     err = fails(capsys, "reach", "--scene", _write(tmp_path, "lost.json", json.dumps(d)))
     assert err.startswith("error: --scene:") and "does not exist" in err

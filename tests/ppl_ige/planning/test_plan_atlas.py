@@ -2,6 +2,8 @@
 
 import dataclasses
 
+import json
+
 import numpy as np
 import pytest
 
@@ -62,7 +64,18 @@ def test_save_load_round_trip_and_refusals(atlas, tmp_path):
     with pytest.raises(ValueError, match="another scene or planner"):
         PlanAtlas.load(path, key="0" * 32)
     (tmp_path / "b.json").write_text('{"format": "something else"}')
-    with pytest.raises(ValueError, match="is not a"):
+    with pytest.raises(ValueError, match=r"b.json: missing key 'lo' \(and 8 more problems\)"):
+        PlanAtlas.load(tmp_path / "b.npz")
+    index = json.loads(path.with_suffix(".json").read_text())
+    (tmp_path / "b.json").write_text(json.dumps({**index, "format": "something else"}))
+    with pytest.raises(ValueError, match=r"b.json: format: expected one of \['ppl_ige.PlanAtlas/1'\]"):
+        PlanAtlas.load(tmp_path / "b.npz")
+    (tmp_path / "b.json").write_text(json.dumps({**index, "spacing": [0.04, -1]}))
+    with pytest.raises(ValueError, match=r"b.json: spacing\[1\]: expected a number > 0 and <= 10, got -1"):
+        PlanAtlas.load(tmp_path / "b.npz")
+    (tmp_path / "b.npz").write_bytes(path.read_bytes())
+    (tmp_path / "b.json").write_text(json.dumps({**index, "shape": [index["shape"][0] + 1, index["shape"][1]]}))
+    with pytest.raises(ValueError, match="are not .* finite node plans"):
         PlanAtlas.load(tmp_path / "b.npz")
     with pytest.raises(ValueError, match="outside the atlas"):
         atlas.weights(np.array([[10.0, 0.0]]))

@@ -1,0 +1,36 @@
+"""The validation layer: every input file is checked whole, and every amount of work bounded,
+before any work starts (docs/architecture.md, "Validation").
+
+- :mod:`.json_files`: strict JSON read and checked against the format's JSON Schema;
+- :mod:`.csv_files`: CSV tables of numbers, and rows of text, with size limits;
+- :mod:`.limits`: bounds on particles, samples and the like from the memory they need;
+- :mod:`.errors`: :class:`InputFileError` and :class:`LimitError` (both ``ValueError``), which
+  the ``ppl-ige`` command reports as one line and exit status 2.
+"""
+
+from .errors import InputFileError, LimitError
+
+_WHERE = {
+    "read_json_file": "json_files",
+    "check_document": "json_files",
+    "field_name": "json_files",
+    "parse_strict_json": "json_files",
+    "read_csv_rows": "csv_files",
+    "read_number_table": "csv_files",
+    "number_cell": "csv_files",
+    "MAX_CELL_CHARS": "csv_files",
+    "check_memory": "limits",
+    "memory_limit_bytes": "limits",
+}
+
+__all__ = ["InputFileError", "LimitError", *_WHERE]
+
+
+def __getattr__(name):
+    """The readers on first use, so importing the errors (as the ``ppl-ige`` parser does) does not
+    import numpy and jsonschema."""
+    if name in _WHERE:
+        import importlib
+
+        return getattr(importlib.import_module(f".{_WHERE[name]}", __name__), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
