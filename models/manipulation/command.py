@@ -16,6 +16,12 @@ from ..cli import CliError, add_command
 TASKS = ("twirl", "hold")
 
 
+MAX_ROLLOUTS = 1000
+"""The most rollouts one run may make, ``samples x (iterations + 1)``: 4 iterations of the default
+5 samples (25 rollouts) took 44 s here, 6 s of it start-up, about 1.9 s a rollout with its
+local-model fit, so 1,000 are half an hour."""
+
+
 def register(subparsers) -> None:
     p = add_command(subparsers, "manipulate",
                     help="learn a dexterous hand skill and infer its goal (the report's thrust 3)",
@@ -56,6 +62,11 @@ def _check(args):
         raise CliError(f"--iterations must be in 0..200, got {args.iterations}")
     if not 1 <= args.samples <= 100:
         raise CliError(f"--samples must be in 1..100, got {args.samples}")
+    rollouts = args.samples * (args.iterations + 1)
+    if rollouts > MAX_ROLLOUTS:
+        raise CliError(f"--iterations {args.iterations} x --samples {args.samples} make {rollouts} rollouts, "
+                       f"more than {MAX_ROLLOUTS} (about 2 s a rollout with its model fit: {MAX_ROLLOUTS} are "
+                       "half an hour)")
     _task_options(args)
     if args.direction not in ("ccw", "cw"):
         raise CliError(f"--direction must be ccw or cw, got {args.direction!r}")
