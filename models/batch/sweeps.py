@@ -43,8 +43,8 @@ def _positive_beta(text: str) -> float:
     if not (math.isfinite(value) and value > 0):
         raise ValueError(f"every beta must be a finite number > 0, got {text.strip()!r}")
     if value > MAX_BETA:
-        raise ValueError(f"every beta must be at most {MAX_BETA:g}, got {text.strip()!r} (beyond it the agent's "
-                         "softmax is already a hard max, and larger values overflow)")
+        raise ValueError(f"every beta must be at most {MAX_BETA:g}, got {text.strip()!r} (beyond it the "
+                         "agent's softmax is already a hard max, and larger values overflow)")
     return value
 
 

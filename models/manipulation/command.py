@@ -64,8 +64,8 @@ def _check(args):
         raise CliError(f"--samples must be in 1..100, got {args.samples}")
     rollouts = args.samples * (args.iterations + 1)
     if rollouts > MAX_ROLLOUTS:
-        raise CliError(f"--iterations {args.iterations} x --samples {args.samples} make {rollouts} rollouts, "
-                       f"more than {MAX_ROLLOUTS} (about 2 s a rollout with its model fit: {MAX_ROLLOUTS} are "
+        raise CliError(f"--iterations {args.iterations} x --samples {args.samples} make {rollouts} "
+                       f"rollouts, more than {MAX_ROLLOUTS} (about 2 s a rollout with its model fit: {MAX_ROLLOUTS} are "
                        "half an hour)")
     _task_options(args)
     if args.direction not in ("ccw", "cw"):
