@@ -65,8 +65,8 @@ def _check(args):
     rollouts = args.samples * (args.iterations + 1)
     if rollouts > MAX_ROLLOUTS:
         raise CliError(f"--iterations {args.iterations} x --samples {args.samples} make {rollouts} "
-                       f"rollouts, more than {MAX_ROLLOUTS} (about 2 s a rollout with its model fit: {MAX_ROLLOUTS} are "
-                       "half an hour)")
+                       f"rollouts, more than {MAX_ROLLOUTS} (about 2 s a rollout with its model fit: "
+                       f"{MAX_ROLLOUTS} are half an hour)")
     _task_options(args)
     if args.direction not in ("ccw", "cw"):
         raise CliError(f"--direction must be ccw or cw, got {args.direction!r}")
