@@ -21,6 +21,7 @@ import importlib
 import json
 import math
 import sys
+import warnings
 
 from ppl_ige.validation.errors import InputFileError, LimitError
 
@@ -34,7 +35,15 @@ class CliError(Exception):
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message):
-        raise CliError(f"{self.prog}: {message}")
+        raise CliError(f"{self.prog}: {_shortened_quotes(message)}")
+
+
+def _shortened_quotes(message: str, limit: int = 80) -> str:
+    """``message`` with every quoted value longer than ``limit`` characters cut (argparse echoes
+    a rejected value whole: a 5,000-character argument made a 5,000-character line)."""
+    import re
+
+    return re.sub(r"'([^']{%d,})'" % (limit + 1), lambda m: f"'{m.group(1)[:limit]}...'", message)
 
 
 def _number_at_least(convert, minimum, what: str):
@@ -185,16 +194,23 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
+    """Run the command of ``argv`` (default ``sys.argv[1:]``) and return its exit status: 0, or
+    2 with one ``error:`` line on stderr. Warnings raised while the command runs (an iLQG plan
+    that stopped short, say) are held and printed after it succeeds, one ``warning:`` line each,
+    so a refused input still answers with exactly one line."""
     parser = build_parser()
+    held: list = []
     try:
         args = parser.parse_args(argv)
         if getattr(args, "func", None) is None:
-            parser.print_help()
-            return 2
+            raise CliError(f"{parser.prog}: a command is required: one of {', '.join(_commands(parser))} "
+                           "(ppl-ige --help lists them)")
         from ppl_ige.threads import torch_threads
 
-        with torch_threads(1):
+        with torch_threads(1), warnings.catch_warnings(record=True) as held:
+            warnings.simplefilter("always")
             status = args.func(args)
+        _print_warnings(held)
     except CliError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
@@ -207,6 +223,22 @@ def main(argv=None) -> int:
         print(f"error: {e}", file=sys.stderr)
         return 2
     return 0 if status is None else int(status)
+
+
+def _commands(parser) -> list[str]:
+    """The names of the registered commands."""
+    action = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    return list(action.choices)
+
+
+def _print_warnings(held) -> None:
+    """One ``warning:`` line on stderr per distinct warning message, in order."""
+    seen = set()
+    for w in held:
+        text = " ".join(str(w.message).split())
+        if text not in seen:
+            seen.add(text)
+            print(f"warning: {text}", file=sys.stderr)
 
 
 INPUT_ERRORS = (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError, MemoryError)

@@ -118,8 +118,19 @@ def run_items(args, command: str, work: Callable, items: Sequence, keys: Sequenc
 
 
 def print_summary(summary: dict, as_json: bool) -> int:
-    """Print the summary (one JSON object with ``--json``); exit status 1 if an item failed."""
-    from ..cli import print_json
+    """Print the summary (one JSON object with ``--json``) and return 0; items that failed are
+    rows with their error (the table's ``error`` column) and one ``warning:`` line on stderr.
+
+    :raises CliError: every item run failed (nothing was scored: bad input, one line, exit 2).
+    """
+    import sys
+
+    from ..cli import CliError, print_json
+
+    if summary["ran"] and summary["errors"] == summary["ran"]:
+        first = summary["first_errors"][0]
+        raise CliError(f"all {summary['ran']} items failed (the error column of {summary['out']}); the "
+                       f"first, {first['key']}: {first['error']}")
 
     if as_json:
         print_json(summary)
@@ -133,4 +144,7 @@ def print_summary(summary: dict, as_json: bool) -> int:
             print(f"  {e['key']}: {e['error']}")
         if summary["errors"] > len(summary["first_errors"]):
             print(f"  ... and {summary['errors'] - len(summary['first_errors'])} more (the error column)")
-    return 1 if summary["errors"] else 0
+    if summary["errors"]:
+        print(f"warning: {summary['errors']} of {summary['ran']} items failed (the error column of "
+              f"{summary['out']})", file=sys.stderr)
+    return 0

@@ -98,7 +98,7 @@ def _data_dir(args) -> str:
 def run_food_trucks(args) -> int:
     """``ppl-ige sweep food-trucks``: one item per (model, beta).
 
-    :returns: the exit status (1 when an item failed).
+    :returns: the exit status (0; every item failing is a CliError, :func:`~.runner.print_summary`).
     """
     from ppl_ige.models.btom.people_comparison import MODELS
     from ppl_ige.parallel import Shared
@@ -130,18 +130,29 @@ def run_food_trucks(args) -> int:
     return print_summary(summary, args.json)
 
 
+MAX_SWEEP_ROUNDS = 12_000_000
+"""The most rounds of play one grid-game sweep may ask for (games x seeds x rounds): about 0.3 ms
+a round, an hour on one core."""
+
+
 def run_grid_games(args) -> int:
     """``ppl-ige sweep grid-game``: one match per (game, seed).
 
-    :returns: the exit status (1 when an item failed).
+    :returns: the exit status (0; every item failing is a CliError, :func:`~.runner.print_summary`).
     """
     from ppl_ige.models.grid_games import MAPS
     from ppl_ige.parallel import Shared
 
-    from .sweeps import GRID_GAME_COLUMNS, grid_game_item, parse_names, parse_seeds, policy_tables
+    from .sweeps import GRID_GAME_COLUMNS, MAX_ITEMS, grid_game_item, parse_names, parse_seeds, policy_tables
 
     games = _parsed(parse_names, args.games, "--games", sorted(MAPS), "game")
     seeds = _parsed(parse_seeds, args.seeds, "--seeds")
+    matches = len(games) * len(seeds)
+    if matches > MAX_ITEMS:
+        raise CliError(f"--games x --seeds make {matches:,} matches; at most {MAX_ITEMS:,}")
+    if matches * args.rounds > MAX_SWEEP_ROUNDS:
+        raise CliError(f"--games x --seeds x --rounds make {matches * args.rounds:,} rounds, more than "
+                       f"{MAX_SWEEP_ROUNDS:,} (a round is about 0.3 ms of play: that is an hour on one core)")
     items, keys, ident = [], [], {}
     for game in games:
         tables = Shared(policy_tables, game, float(args.beta))

@@ -120,17 +120,21 @@ def parse_seeds(text: str) -> list[int]:
         first, end = (_seed(p) for p in parts)
         if end <= first:
             raise ValueError(f"the range {text!r} holds no seed (A:B is A..B-1; B must be > A)")
+        if end - first > MAX_ITEMS:
+            raise ValueError(f"{text[:40]!r} has {end - first} seeds; at most {MAX_ITEMS}")
         seeds = list(range(first, end))
     else:
         parts = text.split(",")
+        if len(parts) > MAX_ITEMS:
+            raise ValueError(f"the list has {len(parts)} seeds; at most {MAX_ITEMS}")
         if any(not p.strip() for p in parts):
-            raise ValueError(f"a list of seeds is comma-separated integers like 0,3,7, got {text!r}")
+            raise ValueError(f"a list of seeds is comma-separated integers like 0,3,7, got {text[:80]!r}")
         seeds = [_seed(p) for p in parts]
-    if len(seeds) > MAX_ITEMS:
-        raise ValueError(f"{text!r} has {len(seeds)} seeds; at most {MAX_ITEMS}")
-    repeated = next((s for i, s in enumerate(seeds) if s in seeds[:i]), None)
-    if repeated is not None:
-        raise ValueError(f"seed {repeated} is given twice")
+    seen = set()
+    for s in seeds:
+        if s in seen:
+            raise ValueError(f"seed {s} is given twice")
+        seen.add(s)
     return seeds
 
 

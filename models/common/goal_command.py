@@ -172,8 +172,9 @@ def simulated_timing(scene, grid, duration_s, onset_s) -> tuple[int, int, int]:
     (``onset_s``, None: 0) and the frames to simulate (the scene's, or enough to hold the goal
     0.3 s after arriving), checked against the grid and :data:`MAX_RECORDING_S`.
 
-    :raises CliError: a non-finite or non-positive duration, a negative onset, an onset where the
-        scene has none, or a movement longer than the longest recording.
+    :raises CliError: a non-finite or non-positive duration, a duration off the grid's range (by
+        more than half a step), a negative onset or one after the grid's latest, an onset where
+        the scene has none, or a movement longer than the longest recording.
     """
     import numpy as np
 
@@ -184,6 +185,11 @@ def simulated_timing(scene, grid, duration_s, onset_s) -> tuple[int, int, int]:
         if not (math.isfinite(duration_s) and duration_s > 0):
             raise CliError(f"--duration must be a positive number of seconds, got {duration_s}")
         dur_s, _ = grid.seconds()
+        half_step = np.sqrt(dur_s[1] / dur_s[0]) if len(dur_s) > 1 else 1.0
+        if not dur_s.min() / half_step <= duration_s <= dur_s.max() * half_step:
+            raise CliError(f"--duration {duration_s:g} s is off the model's grid of durations "
+                           f"({dur_s.min():.2f}-{dur_s.max():.2f} s): the model could not represent the "
+                           "movement")
         j = int(np.argmin(np.abs(np.log(dur_s / duration_s))))
     onset = 0
     if onset_s is not None:
@@ -192,6 +198,11 @@ def simulated_timing(scene, grid, duration_s, onset_s) -> tuple[int, int, int]:
         onset = int(round(onset_s / dt))
         if onset and grid.onsets == (0,):
             raise CliError("--onset: this scene's movement does not start from rest, so it has no onset")
+        last = max(grid.onsets)
+        step = (last / (len(grid.onsets) - 1)) if len(grid.onsets) > 1 else 0
+        if onset > last + step / 2:
+            raise CliError(f"--onset {onset_s:g} s is after the model's latest onset ({last * dt:g} s): the "
+                           "model could not represent the rest before the movement")
     D = grid.durations[j]
     if duration_s is None and onset == 0:
         frames = int(scene.frames)                  # the scene's own reach, as without the timed model

@@ -73,7 +73,9 @@ def check_stream_options(args) -> None:
                        "with it (use free or fixed)")
     lsl = args.stream.startswith(LSL_PREFIX) and len(args.stream) > len(LSL_PREFIX)
     if not (args.stream == STDIN or lsl):
-        raise CliError(f"--stream must be - (standard input) or lsl:NAME, got {args.stream!r}")
+        raise CliError(f"--stream must be - (standard input) or lsl:NAME, got {args.stream[:80]!r}")
+    if lsl:
+        lsl_module()                                     # pylsl missing is an error before any planning
 
 
 # -- sources --------------------------------------------------------------------------------
@@ -169,17 +171,26 @@ class LslFrames:
             yield row
 
 
-def open_lsl_inlet(name: str):
-    """A ``pylsl.StreamInlet`` on the stream called ``name`` (found within :data:`LSL_RESOLVE_S`),
-    and the exceptions that mean it ended.
+def lsl_module():
+    """The ``pylsl`` module.
 
-    :raises CliError: pylsl is not installed, or no such stream answered.
+    :raises CliError: pylsl is not installed (it is the optional extra ``ppl-ige[lsl]``).
     """
     try:
         import pylsl
     except ImportError:
         raise CliError("--stream lsl:NAME needs pylsl, which is not installed: pip install 'ppl-ige[lsl]'") \
             from None
+    return pylsl
+
+
+def open_lsl_inlet(name: str):
+    """A ``pylsl.StreamInlet`` on the stream called ``name`` (found within :data:`LSL_RESOLVE_S`),
+    and the exceptions that mean it ended.
+
+    :raises CliError: pylsl is not installed, or no such stream answered.
+    """
+    pylsl = lsl_module()
     found = pylsl.resolve_byprop("name", name, timeout=LSL_RESOLVE_S)
     if not found:
         raise CliError(f"--stream lsl:{name}: no Lab Streaming Layer stream of that name found within "

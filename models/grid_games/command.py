@@ -73,6 +73,15 @@ def run(args) -> int:
     tables = PolicyTables(make_game(args.game), beta=args.beta)
     match = play_match(args.game, rounds=args.rounds, seed=args.seed, lesion=args.lesion, beta=args.beta,
                        norm_weight=args.norm_bonus, tables=tables)
+    if args.plot:
+        from ppl_ige.models.cli import save_figure
+        from ppl_ige.models.grid_games.observe import Judgment
+        from ppl_ige.models.grid_games.observe_plots import plot_judgments
+
+        rows = [Judgment(i, t, tuple(pair), float(p[1]), float(p[0]))
+                for i, r in enumerate(match.rounds) for t, (pair, p) in enumerate(zip(r.to_json()["moves"],
+                                                                                      r.p_trace))]
+        save_figure(plot_judgments, args.plot, rows, title=f"game {args.game}: the players' beliefs")
     if args.json:
         print_json(match.to_json())
         return 0
@@ -90,14 +99,7 @@ def run(args) -> int:
     print(f"joint success in {success.sum()} of {len(success)} rounds ({success.mean():.0%}); "
           "intent C = cooperate, K = compete (level-K)")
     if args.plot:
-        from ppl_ige.models.cli import save_figure
-        from ppl_ige.models.grid_games.observe import Judgment
-        from ppl_ige.models.grid_games.observe_plots import plot_judgments
-
-        rows = [Judgment(i, t, tuple(pair), float(p[1]), float(p[0]))
-                for i, r in enumerate(match.rounds) for t, (pair, p) in enumerate(zip(r.to_json()["moves"],
-                                                                                      r.p_trace))]
-        save_figure(plot_judgments, args.plot, rows, title=f"game {args.game}: the players' beliefs")
+        print(f"figure: {args.plot}")
     return 0
 
 
@@ -149,4 +151,6 @@ def _observe(args) -> int:
         last = [j for j in rows if j.round == r][-1]
         print(f"{r:>5} {len(moves):>5} {w:>5.2f}  {last.p_blue:>12.3f} {last.p_yellow:>14.3f} "
               f"{last.p_blue * last.p_yellow:>8.3f}")
+    if args.plot:
+        print(f"figure: {args.plot}")
     return 0

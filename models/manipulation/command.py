@@ -58,8 +58,10 @@ def _task_options(args):
 def _check(args):
     if args.task not in TASKS:
         raise CliError(f"--task must be one of {', '.join(TASKS)}, got {args.task!r}")
-    if args.iterations < 0 or args.iterations > 200:
-        raise CliError(f"--iterations must be in 0..200, got {args.iterations}")
+    if args.iterations < 1 or args.iterations > 200:
+        raise CliError(f"--iterations must be in 1..200, got {args.iterations} (with 0 nothing is learned: "
+                       "every goal's controller is the same initial one, so no goal can be told from "
+                       "another)")
     if not 1 <= args.samples <= 100:
         raise CliError(f"--samples must be in 1..100, got {args.samples}")
     rollouts = args.samples * (args.iterations + 1)

@@ -69,7 +69,7 @@ def read_targets_csv(path: str):
     """
     import numpy as np
 
-    from .scene_schema import MAX_TARGETS
+    from .scene_schema import MAX_TARGET_M, MAX_TARGETS
 
     targets = read_frames_csv(path, ("x", "y", "z"), MAX_TARGETS, option="--targets",
                               limit=f"the {MAX_TARGETS} targets a model may have (each is planned by iLQG)")
@@ -77,6 +77,12 @@ def read_targets_csv(path: str):
     if len(bad):
         raise CliError(f"--targets {path}: row {bad[0] + 2} has an empty or NaN cell; "
                        "every target needs x, y and z")
+    far = np.flatnonzero(np.abs(targets).max(-1) > MAX_TARGET_M)
+    if len(far):
+        worst = np.abs(targets[far[0]]).max()
+        raise CliError(f"--targets {path}: row {far[0] + 2} has a coordinate of {worst:.3g} m, beyond the "
+                       f"{MAX_TARGET_M:g} m a target of a reach may lie from the origin (metres, world "
+                       "frame: millimetres?)")
     return targets
 
 

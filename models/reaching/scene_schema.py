@@ -12,10 +12,13 @@ from ppl_ige.models.common.scene_files import MAX_SCENE_FRAMES
 from ppl_ige.physics.arm_schema import ARM_DESCRIPTION_SCHEMA
 from ppl_ige.validation.schema_parts import array, integer, nullable, number, obj, one_of_values, text, vector
 
-__all__ = ["REACHING_SCENE_SCHEMA", "MJCF_SCENE_SCHEMA", "ARM_SITES", "MAX_TARGETS"]
+__all__ = ["REACHING_SCENE_SCHEMA", "MJCF_SCENE_SCHEMA", "ARM_SITES", "MAX_TARGETS", "MAX_TARGET_M"]
 
 MAX_TARGETS = 256
 """The most targets a user's model may have: each is planned by iLQG (about 0.1-1 s a target)."""
+MAX_TARGET_M = 100.0
+"""The farthest a target of a user's model may lie from the world's origin, in any coordinate
+(metres): farther is not a reach, but a file in other units."""
 
 ARM_SITES = ("hand", "wrist", "elbow")
 """The points of the built-in arm a sensor can track."""

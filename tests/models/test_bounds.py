@@ -33,7 +33,8 @@ def test_limits_of_the_grid_games(capsys, argv, message):
 @pytest.mark.parametrize("frames, message", [
     ("120", "frames: expected a whole number of frames 2..1000 (the timed model keeps about 0.4 MB a frame), "
             "got '120'"),
-    (1000000, "frames: expected a whole number of frames 2..1000 (the timed model keeps about 0.4 MB a frame), "
+    (1000000, "frames: expected a whole number of frames 2..1000 (the timed model keeps about 0.4 MB a "
+              "frame), "
               "got 1000000"),
     (119.5, "got 119.5"),
     (True, "got True"),

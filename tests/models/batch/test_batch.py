@@ -110,7 +110,7 @@ def test_every_row_is_the_recordings_posterior_by_the_fast_path(capsys, reach_sc
     out, long = tmp_path / "out.csv", tmp_path / "frames.csv"
     status, summary = _batch(capsys, "reach", "--observations", str(folder), "--scene", scene_file,
                              "--out", str(out), "--per-frame", str(long), "--workers", "0")
-    assert status == 1                                       # two files failed; the others still ran
+    assert status == 0                           # two files failed: rows with their error; the others ran
     assert (summary["items"], summary["ok"], summary["errors"]) == (10, 8, 2)
     rows = {r["file"]: r for r in _read(out)}
     assert "the header must be x,y,z" in rows[str(folder / "wrong_header.csv")]["error"]
@@ -249,9 +249,11 @@ def test_batch_park_scores_drives_of_the_cars_two_tracked_points(capsys, drives,
             np.testing.assert_allclose(got, expected, atol=1e-9)
     reach_header = tmp_path / "reach_like.csv"
     _write_recording(reach_header, ("x", "y", "z"), np.zeros((3, 3)))
-    status, summary = _batch(capsys, "park", "--observations", str(reach_header),
-                             "--out", str(tmp_path / "p.csv"), "--workers", "0")
-    assert status == 1 and "centre_x,centre_y,centre_z,front_x" in summary["first_errors"][0]["error"]
+    status = main(["batch", "park", "--observations", str(reach_header), "--out", str(tmp_path / "p.csv"),
+                   "--workers", "0", "--json"])
+    out = capsys.readouterr()
+    assert status == 2 and out.out == "" and out.err.count("\n") == 1          # nothing was scored: one line
+    assert out.err.startswith("error: all 1 items failed") and "centre_x,centre_y,centre_z,front_x" in out.err
 
 
 @pytest.mark.parametrize("argv, message", [

@@ -117,10 +117,12 @@ def test_a_contest_without_states_is_an_error_naming_the_round_and_move(tmp_path
 BAD_FILES = {
     "not json": ("{rounds: [", "match.json is not valid JSON: Expecting property name"),
     "no rounds": ({"game": "A"}, "match.json: missing key 'rounds'"),
-    "rounds not a list": ({"rounds": {"moves": []}}, "rounds: expected a list of 1..10000 rounds, got an object"),
+    "rounds not a list": ({"rounds": {"moves": []}},
+                          "rounds: expected a list of 1..10000 rounds, got an object"),
     "round without moves": ({"rounds": [{"states": [55]}]}, "missing key 'moves' in rounds[0]"),
     "unknown action": ({"rounds": [{"moves": [["N", "up"]]}]},
-                       "rounds[0].moves[0][1]: expected one of ['N', 'S', 'E', 'W', 'stay', 'n', 's', 'e', 'w'], "
+                       "rounds[0].moves[0][1]: expected one of "
+                       "['N', 'S', 'E', 'W', 'stay', 'n', 's', 'e', 'w'], "
                        "got 'up'"),
     "action out of range": ({"rounds": [{"moves": [[0, 5]]}]}, "rounds[0].moves[0][1]: expected an action"),
     "not a pair": ({"rounds": [{"moves": [["N"]]}]}, "pair"),

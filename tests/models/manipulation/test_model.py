@@ -178,6 +178,7 @@ def test_cli_json_contract_and_bad_input():
     for argv in (
         ["--task", "juggle"],
         ["--iterations", "-2"],
+        ["--iterations", "0"],
         ["--angle", "0.5"],
         ["--direction", "up"],
         ["--task", "hold", "--pose", "fist"],

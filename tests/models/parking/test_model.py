@@ -130,7 +130,8 @@ def test_scene_round_trip_and_bad_input(scene, tmp_path):
     bad = scene.to_dict()
     bad["wheels"] = 3
     path.write_text(json.dumps(bad))
-    with pytest.raises(ValueError, match=r"lot.json: unknown key 'wheels'; the known keys are \['aisle_half_width'"):
+    with pytest.raises(ValueError,
+                       match=r"lot.json: unknown key 'wheels'; the known keys are \['aisle_half_width'"):
         parking.ParkingScene.load(path)
     path.write_text("{not json")
     with pytest.raises(ValueError, match="not valid JSON"):
@@ -147,4 +148,5 @@ def test_cli_bad_input_exits_2(tmp_path, capsys):
     (tmp_path / "bad.json").write_text("[1, 2]")
     assert cli_main(["park", "--scene", str(tmp_path / "bad.json")]) == 2
     err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "bad.json: (the file): expected a parking-lot scene, got a list of 2" in err
+    assert err.count("\n") == 1
+    assert "bad.json: (the file): expected a parking-lot scene, got a list of 2" in err

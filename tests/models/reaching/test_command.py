@@ -107,7 +107,8 @@ def test_bad_arguments(capsys, argv, message):
     ("word.csv", "x,y,z\n0.1,abc,0.2\n", "not a number"),
     ("short.csv", "x,y,z\n0.1,0.2\n", "has 2 cells"),
     ("inf.csv", "x,y,z\n0.1,inf,0.2\n", "not finite"),
-    ("long.csv", "x,y,z\n" + "0.1,0.2,0.8\n" * 252, "long.csv: more rows than the 251 frames (2.5 s of 0.01 s) a recording may have"),
+    ("long.csv", "x,y,z\n" + "0.1,0.2,0.8\n" * 252,
+     "long.csv: more rows than the 251 frames (2.5 s of 0.01 s) a recording may have"),
 ])
 def test_bad_observation_files(capsys, scene_file, tmp_path, name, text, message):
     path = _write(tmp_path, name, text)
@@ -124,7 +125,8 @@ def test_bad_scene_and_conflicting_options(capsys, scene_file, tmp_path):
     d["sites"] = ["nose"]
     nose = _write(tmp_path, "nose.json", json.dumps(d))
     assert main(["reach", "--scene", nose]) == 2
-    assert "nose.json: sites[0]: expected one of ['hand', 'wrist', 'elbow'], got 'nose'" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "nose.json: sites[0]: expected one of ['hand', 'wrist', 'elbow'], got 'nose'" in err
     obs = _write(tmp_path, "obs.csv", "x,y,z\n0.1,0.2,0.8\n")
     assert main(["reach", "--scene", scene_file, "--target", "1,1", "--observations", obs]) == 2
     assert "exclude each other" in capsys.readouterr().err

@@ -250,7 +250,8 @@ def test_bad_observations(capsys, files, tmp_path):
     mm = _write(tmp_path, "mm.csv", "x,y,z\n200,0,10\n")
     assert "metres" in fails(capsys, "reach", "--scene", files["scene"], "--observations", mm)
     long = _write(tmp_path, "long.csv", "x,y,z\n" + "0.2,0.0,0.01\n" * (HORIZON + 2))
-    assert f"more rows than the scene's {HORIZON + 1} frames" in fails(capsys, "reach", "--scene", files["scene"],
+    assert f"more rows than the scene's {HORIZON + 1} frames" in fails(capsys, "reach", "--scene",
+                                                                       files["scene"],
                                                                    "--observations", long)
 
 

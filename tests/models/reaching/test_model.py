@@ -52,16 +52,20 @@ def test_scene_json_round_trip(tmp_path, scene):
 
 @pytest.mark.parametrize("edit, message", [
     (lambda d: d.pop("targets"), "missing key 'targets'"),
-    (lambda d: d.update(targets=[[0, 0, 0]] * 15), r"targets: expected 16 targets, each \[x, y, z\] in metres, got a list of 15"),
+    (lambda d: d.update(targets=[[0, 0, 0]] * 15),
+     r"targets: expected 16 targets, each \[x, y, z\] in metres, got a list of 15"),
     (lambda d: d.update(colour="red"), "unknown key 'colour'"),
     (lambda d: d.update(observation_noise=0.0), "observation_noise"),
     (lambda d: d.update(goal_prior=[0.5] * 16), "goal_prior"),
-    (lambda d: d["arm"].update(forearm_length=-1), "arm.forearm_length: expected a length > 0 and <= 2 m, got -1"),
+    (lambda d: d["arm"].update(forearm_length=-1),
+     "arm.forearm_length: expected a length > 0 and <= 2 m, got -1"),
     (lambda d: d.update(frames=1), "frames"),
     (lambda d: d.update(frames=None), r"frames: expected a whole number of frames 2..1000 .*, got None"),
-    (lambda d: d.update(start_pose=[0.0, 0.1]), "start_pose: expected 6 joint angles in radians, got a list of 2"),
+    (lambda d: d.update(start_pose=[0.0, 0.1]),
+     "start_pose: expected 6 joint angles in radians, got a list of 2"),
     (lambda d: d.update(filter_control_noise=-1.0), "filter_control_noise"),
-    (lambda d: d.update(sites=[]), r"sites: expected a list of tracked sites among \['hand', 'wrist', 'elbow'\], got a list of 0"),
+    (lambda d: d.update(sites=[]),
+     r"sites: expected a list of tracked sites among \['hand', 'wrist', 'elbow'\], got a list of 0"),
     (lambda d: d.update(arm=[1, 2]), "arm: expected an arm description, got a list of 2"),
 ])
 def test_bad_scenes(tmp_path, scene, edit, message):

@@ -128,6 +128,7 @@ def test_a_stub_lsl_inlet_streams_like_the_pipe(capsys, monkeypatch, planned, sc
         return StubInlet(y), ()
 
     monkeypatch.setattr(S, "open_lsl_inlet", fake_open)
+    monkeypatch.setattr(S, "lsl_module", lambda: None)          # the stub stands in for pylsl
     assert main(["reach", "--stream", "lsl:hand", "--timing", "fixed"]) == 0
     out = capsys.readouterr()
     assert names == ["hand"] and ready_then(out.err) == []
@@ -140,6 +141,20 @@ def test_lsl_without_pylsl_is_a_clear_error(monkeypatch):
     monkeypatch.setitem(sys.modules, "pylsl", None)
     with pytest.raises(CliError, match=r"needs pylsl.*pip install"):
         S.open_lsl_inlet("hand")
+
+
+def test_lsl_without_pylsl_is_refused_before_any_planning(capsys, monkeypatch):
+    import ppl_ige.goals.timing as timing
+
+    monkeypatch.setitem(sys.modules, "pylsl", None)
+
+    def no_planning(*args, **kwargs):
+        raise AssertionError("planned before checking pylsl")
+
+    monkeypatch.setattr(timing, "plan_timed", no_planning)
+    assert main(["reach", "--stream", "lsl:hand", "--timing", "fixed"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "needs pylsl" in err and "ready" not in err
 
 
 def test_lsl_samples_of_the_wrong_size():

@@ -1,7 +1,6 @@
 """The plan atlas against fully planned targets, its bilinear weights, and its files."""
 
 import dataclasses
-
 import json
 
 import numpy as np
@@ -74,7 +73,8 @@ def test_save_load_round_trip_and_refusals(atlas, tmp_path):
     with pytest.raises(ValueError, match=r"b.json: spacing\[1\]: expected a number > 0 and <= 10, got -1"):
         PlanAtlas.load(tmp_path / "b.npz")
     (tmp_path / "b.npz").write_bytes(path.read_bytes())
-    (tmp_path / "b.json").write_text(json.dumps({**index, "shape": [index["shape"][0] + 1, index["shape"][1]]}))
+    wrong_shape = [index["shape"][0] + 1, index["shape"][1]]
+    (tmp_path / "b.json").write_text(json.dumps({**index, "shape": wrong_shape}))
     with pytest.raises(ValueError, match="are not .* finite node plans"):
         PlanAtlas.load(tmp_path / "b.npz")
     with pytest.raises(ValueError, match="outside the atlas"):
