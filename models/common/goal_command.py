@@ -209,8 +209,9 @@ def simulated_timing(scene, grid, duration_s, onset_s) -> tuple[int, int, int]:
     else:
         frames = max(int(scene.frames), onset + D + 1 + int(round(0.3 / dt)))
     if frames > max_recording_frames(scene):
+        limit = (max_recording_frames(scene) - 1) * dt
         raise CliError(f"--duration/--onset: {onset * dt:g} s at rest and {D * dt:g} s of movement make a "
-                       f"recording longer than {MAX_RECORDING_S:g} s")
+                       f"recording longer than the {limit:g} s one may have")
     return j, onset, frames
 
 

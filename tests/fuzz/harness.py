@@ -201,7 +201,35 @@ def run(argv, *, files=(), stdin: str | None = None, hard_factor: float = HARD_L
         sys.stdin = old_stdin
         os.chdir(old_cwd)
     seconds = time.perf_counter() - start
-    return Result(status, out.getvalue(), err.getvalue(), seconds, tb, bound, argv)
+    result = Result(status, out.getvalue(), err.getvalue(), seconds, tb, bound, argv)
+    _record(result)
+    return result
+
+
+def outcome(result: Result) -> str:
+    """``"error"`` (exit 2, one ``error:`` line), ``"ok"`` (exit 0) or ``"failure"`` (anything else:
+    an exception, another status, more lines, over the time bound): how the run counts in
+    benchmarks/RESULTS.md."""
+    if result.traceback is not None or result.seconds > result.bound or "Traceback" in result.err:
+        return "failure"
+    if result.status == 0:
+        return "ok"
+    lines = error_lines(result)
+    if result.status == 2 and len(lines) == 1 and lines[0].startswith("error: "):
+        return "error"
+    return "failure"
+
+
+def _record(result: Result) -> None:
+    """Append the run's outcome to the JSON-lines file ``PPL_IGE_FUZZ_STATS`` names, if set
+    (``benchmarks/bench_bad_input.py`` counts them)."""
+    path = os.environ.get("PPL_IGE_FUZZ_STATS")
+    if not path:
+        return
+    row = {"test": os.environ.get("PYTEST_CURRENT_TEST", "").split(" ")[0], "command": result.argv[:1],
+           "outcome": outcome(result), "status": result.status, "seconds": round(result.seconds, 3)}
+    with open(path, "a", encoding="utf-8") as f:
+        f.write(json.dumps(row) + "\n")
 
 
 def error_lines(result: Result) -> list[str]:
