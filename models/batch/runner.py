@@ -64,7 +64,20 @@ def _client(args):
         if args.scheduler:
             raise CliError("--workers 0 runs in this process; it excludes --scheduler")
         return None
+    if args.workers is not None:
+        from ppl_ige.validation import LimitError, check_memory
+
+        try:
+            check_memory("--workers", args.workers, WORKER_BYTES,
+                         "a worker process (torch, MuJoCo and a model)")
+        except LimitError as e:
+            raise CliError(str(e)) from None
     return connect(args.scheduler, args.workers)
+
+
+WORKER_BYTES = 600 * 2**20
+"""Memory of one worker process of the embedded cluster: ``ppl-ige reach`` peaks at about 0.6 GB
+(646 MB with 5,000 importance particles; torch, MuJoCo and the timed plans)."""
 
 
 def run_items(args, command: str, work: Callable, items: Sequence, keys: Sequence[str], table: Table, *,

@@ -6,6 +6,7 @@
   shrinking (a valid run costs seconds, and shrinking a failure takes tens of runs): a failure is
   reported as found, with its ``@reproduce_failure`` blob.
 - ``long`` (``PPL_IGE_FUZZ=long``): many more examples, random seeds, shrinking, for a night's run.
+- ``PPL_IGE_FUZZ_EXAMPLES=N`` sets the examples a property of either (``benchmarks/bench_bad_input.py``).
 
 No deadline: a valid run plans with iLQG (seconds); the time bound the properties check is the
 harness's, derived from the input's size (``tests/fuzz/harness.py``).
@@ -29,3 +30,7 @@ _NO_SHRINK = [Phase.explicit, Phase.reuse, Phase.generate]
 settings.register_profile("ci", max_examples=8, derandomize=True, database=None, phases=_NO_SHRINK, **_COMMON)
 settings.register_profile("long", max_examples=400, **_COMMON)
 settings.load_profile(os.environ.get("PPL_IGE_FUZZ", "ci"))
+if os.environ.get("PPL_IGE_FUZZ_EXAMPLES"):  # benchmarks/bench_bad_input.py --examples N
+    settings.register_profile("examples", settings.get_profile(os.environ.get("PPL_IGE_FUZZ", "ci")),
+                              max_examples=int(os.environ["PPL_IGE_FUZZ_EXAMPLES"]))
+    settings.load_profile("examples")

@@ -1,0 +1,145 @@
+"""How the commands answer bad input: the counts of benchmarks/RESULTS.md, "Bad input" (issue 16).
+
+Runs the regression table (``tests/models/test_bad_input_regressions.py``: the 93 inputs of the
+issue, each with the outcome it demands) and the fuzz suite (``tests/fuzz``: hypothesis over every
+command's options and every file format) under pytest, with the harness recording every run's
+outcome (``PPL_IGE_FUZZ_STATS``), and counts:
+
+- inputs tried (runs of ``ppl-ige``);
+- clean errors (exit 2, one ``error:`` line), handled (exit 0 with valid output);
+- failures: runs that broke the contract (an exception, another exit status, more lines, over
+  the time bound), and regression cases whose outcome is not the one demanded (a clean error
+  where the issue wants a result, or the other way round).
+
+    python benchmarks/bench_bad_input.py                       # the CI profile (8 examples a property)
+    python benchmarks/bench_bad_input.py --profile long        # 400 examples a property, shrinking
+    python benchmarks/bench_bad_input.py --examples 40         # the CI profile with 40 examples a property
+
+Writes ``benchmarks/results_bad_input.md`` (the table) unless ``--out ''``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def run_pytest(
+    targets: list[str], profile: str, stats: Path, examples: int | None = None
+) -> tuple[int, dict]:
+    """Run pytest on ``targets`` with the fuzz ``profile``; the harness appends to ``stats``.
+
+    :returns: (pytest's exit status, {"passed": n, "failed": n, "skipped": n} from its JUnit report).
+    """
+    import xml.etree.ElementTree as ET
+
+    report = stats.with_suffix(".xml")
+    env = {**os.environ, "PPL_IGE_FUZZ": profile, "PPL_IGE_FUZZ_STATS": str(stats)}
+    if examples:
+        env["PPL_IGE_FUZZ_EXAMPLES"] = str(examples)
+    env.setdefault("MUJOCO_GL", "osmesa")
+    status = subprocess.call(
+        [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", f"--junitxml={report}", *targets],
+        cwd=ROOT,
+        env=env,
+    )
+    suite = ET.parse(report).getroot()
+    suite = suite.find("testsuite") if suite.tag == "testsuites" else suite
+    counts = {k: int(suite.get(k, 0)) for k in ("tests", "failures", "errors", "skipped")}
+    return status, {
+        "tests": counts["tests"],
+        "failed": counts["failures"] + counts["errors"],
+        "skipped": counts["skipped"],
+    }
+
+
+def tally(stats: Path) -> dict:
+    """Runs by outcome, overall and by command, from the harness's JSON lines."""
+    rows = [json.loads(line) for line in stats.read_text().splitlines() if line.strip()]
+    by = collections.defaultdict(collections.Counter)
+    from ppl_ige.models.cli import _commands, build_parser
+
+    known = set(_commands(build_parser()))
+    for r in rows:
+        command = r["command"][0] if r["command"] else "(no arguments)"
+        command = command if command in known or command == "(no arguments)" else "(not a command)"
+        by[command][r["outcome"]] += 1
+        by["all"][r["outcome"]] += 1
+    return {"rows": len(rows), "by": by, "seconds": sum(r["seconds"] for r in rows)}
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument(
+        "--profile", default="ci", choices=("ci", "long"), help="the fuzz suite's hypothesis profile"
+    )
+    ap.add_argument(
+        "--out",
+        default=str(ROOT / "benchmarks" / "results_bad_input.md"),
+        help="the table's file ('' for none)",
+    )
+    ap.add_argument(
+        "--examples", type=int, default=None, help="examples a fuzz property (default: the profile's)"
+    )
+    args = ap.parse_args()
+    with tempfile.TemporaryDirectory() as tmp:
+        results = {}
+        t0 = time.perf_counter()
+        for name, targets in (
+            ("regressions", ["tests/models/test_bad_input_regressions.py"]),
+            ("fuzz", ["tests/fuzz"]),
+        ):
+            stats = Path(tmp) / f"{name}.jsonl"
+            stats.touch()
+            status, tests = run_pytest(targets, args.profile, stats, args.examples)
+            results[name] = {"pytest": tests, "status": status, **tally(stats)}
+        wall = time.perf_counter() - t0
+    examples = f", {args.examples} examples a property" if args.examples else ""
+    lines = [
+        f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}; profile `{args.profile}`{examples}; "
+        f"wall {wall:.0f} s.",
+        "",
+        "| suite | inputs tried | clean errors (exit 2, one line) | handled (exit 0) | contract failures "
+        "| tests failed / run |",
+        "|---|---|---|---|---|---|",
+    ]
+    for name, r in results.items():
+        c = r["by"]["all"]
+        lines.append(
+            f"| {name} | {r['rows']} | {c['error']} | {c['ok']} | {c['failure']} | "
+            f"{r['pytest']['failed']} / {r['pytest']['tests'] - r['pytest']['skipped']} |"
+        )
+    lines += [
+        "",
+        "By command (both suites):",
+        "",
+        "| command | tried | clean errors | handled | failures |",
+        "|---|---|---|---|---|",
+    ]
+    merged = collections.defaultdict(collections.Counter)
+    for r in results.values():
+        for command, c in r["by"].items():
+            merged[command].update(c)
+    for command in sorted(merged, key=lambda k: (k == "all", k)):
+        c = merged[command]
+        lines.append(f"| {command} | {sum(c.values())} | {c['error']} | {c['ok']} | {c['failure']} |")
+    text = "\n".join(lines) + "\n"
+    print(text)
+    if args.out:
+        command = "python benchmarks/bench_bad_input.py --profile " + args.profile
+        command += f" --examples {args.examples}" if args.examples else ""
+        Path(args.out).write_text(f"# Bad input — `{command}`\n\n" + text)
+    return 0 if all(r["status"] == 0 for r in results.values()) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
