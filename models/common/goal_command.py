@@ -121,14 +121,14 @@ def read_frames_csv(path: str, columns: tuple, frames: int, option: str = "--obs
 
 
 def finite_cell(cell: str, where: str) -> float:
-    """A CSV cell as a finite number, or a :class:`CliError` that says ``where`` it is."""
+    """A CSV cell as a finite number (:func:`ppl_ige.validation.number_cell`), or a
+    :class:`CliError` that says ``where`` it is."""
+    from ppl_ige.validation import InputFileError, number_cell
+
     try:
-        v = float(cell)
-    except ValueError:
-        raise CliError(f"{where}: {cell.strip()!r} is not a number") from None
-    if not math.isfinite(v):
-        raise CliError(f"{where}: {cell.strip()!r} is not finite")
-    return v
+        return number_cell(cell, where)
+    except InputFileError as e:
+        raise CliError(str(e)) from None
 
 
 def posterior_by_method(scene, observed, method: str = "enumerate", particles: int = 20000, seed: int = 0):

@@ -3,6 +3,8 @@ before any work starts (docs/architecture.md, "Validation").
 
 - :mod:`.json_files`: strict JSON read and checked against the format's JSON Schema;
 - :mod:`.csv_files`: CSV tables of numbers, and rows of text, with size limits;
+- :mod:`.text_files`: what both read first (the file's UTF-8 text, or a one-line reason);
+- :mod:`.schema_parts`: builders of the schemas' fragments, whose descriptions the messages quote;
 - :mod:`.limits`: bounds on particles, samples and the like from the memory they need;
 - :mod:`.errors`: :class:`InputFileError` and :class:`LimitError` (both ``ValueError``), which
   the ``ppl-ige`` command reports as one line and exit status 2.

@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InputFileError
+from .text_files import read_text
 
 __all__ = ["read_csv_rows", "read_number_table", "number_cell", "MAX_CSV_BYTES", "MAX_CELL_CHARS"]
 
@@ -41,24 +42,7 @@ def read_csv_rows(
     """
     path = Path(path)
     where = f"{what} {path}"
-    try:
-        size = path.stat().st_size
-        if size > max_bytes:
-            raise InputFileError(
-                f"{where}: {size / 2**20:.1f} MiB, more than the {max_bytes / 2**20:g} MiB a "
-                "CSV input may have"
-            )
-        text = path.read_bytes().decode("utf-8-sig")
-    except FileNotFoundError:
-        raise InputFileError(f"{where} does not exist") from None
-    except IsADirectoryError:
-        raise InputFileError(f"{where} is a folder, not a file") from None
-    except PermissionError:
-        raise InputFileError(f"{where} cannot be read (permission denied)") from None
-    except OSError as e:
-        raise InputFileError(f"{where} cannot be read: {e.strerror or e}") from None
-    except UnicodeDecodeError as e:
-        raise InputFileError(f"{where} is not UTF-8 text (byte {e.start})") from None
+    text = read_text(path, where, max_bytes, "CSV")
     if "\x00" in text:
         raise InputFileError(f"{where} is not text (it holds NUL bytes)")
     rows = []

@@ -27,6 +27,7 @@ from jsonschema import Draft202012Validator
 from jsonschema.exceptions import relevance
 
 from .errors import InputFileError
+from .text_files import read_text
 
 __all__ = ["read_json_file", "check_document", "parse_strict_json", "MAX_JSON_BYTES"]
 
@@ -195,24 +196,7 @@ def read_json_file(path, schema: dict | None, what: str, max_bytes: int = MAX_JS
     """
     path = path if hasattr(path, "read_bytes") else Path(path)
     where = f"{what} {path}"
-    try:
-        size = path.stat().st_size if isinstance(path, Path) else None
-        if size is not None and size > max_bytes:
-            raise InputFileError(
-                f"{where}: {size / 2**20:.1f} MiB, more than the {max_bytes / 2**20:g} MiB "
-                "a JSON input may have"
-            )
-        text = path.read_bytes().decode("utf-8-sig")
-    except FileNotFoundError:
-        raise InputFileError(f"{where} does not exist") from None
-    except IsADirectoryError:
-        raise InputFileError(f"{where} is a folder, not a file") from None
-    except PermissionError:
-        raise InputFileError(f"{where} cannot be read (permission denied)") from None
-    except OSError as e:
-        raise InputFileError(f"{where} cannot be read: {e.strerror or e}") from None
-    except UnicodeDecodeError as e:
-        raise InputFileError(f"{where} is not UTF-8 text (byte {e.start})") from None
+    text = read_text(path, where, max_bytes, "JSON")
     try:
         document = parse_strict_json(text)
     except json.JSONDecodeError as e:
