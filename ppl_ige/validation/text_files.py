@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from .errors import InputFileError
+from .limits import format_bytes
 
 __all__ = ["read_text"]
 
@@ -20,7 +21,7 @@ def read_text(path, where: str, max_bytes: int, kind: str) -> str:
     try:
         size = path.stat().st_size if isinstance(path, Path) else None
         if size is not None and size > max_bytes:
-            raise InputFileError(f"{where}: {size / 2**20:.1f} MiB, more than the {max_bytes / 2**20:g} MiB "
+            raise InputFileError(f"{where}: {format_bytes(size)}, more than the {format_bytes(max_bytes)} "
                                  f"a {kind} input may have")
         return path.read_bytes().decode("utf-8-sig")
     except FileNotFoundError:
