@@ -70,7 +70,7 @@ def test_schema_messages_name_the_field_and_what_was_expected(doc, message):
 def test_a_valid_document_is_read_as_it_is(tmp_path):
     doc = {"frames": 3, "xyz": [0.5, -1, 1], "mt": None, "rows": [[1, 2]]}
     assert read_json_file(write(tmp_path, json.dumps(doc)), SCHEMA, "test file") == doc
-    with pytest.raises(InputFileError, match="f.json: 63 B, more than the 50 B a JSON input may have"):
+    with pytest.raises(InputFileError, match="f.json: 64 B, more than the 50 B a JSON input may have"):
         read_json_file(write(tmp_path, json.dumps(doc)), SCHEMA, "test file", max_bytes=50)
     with pytest.raises(InputFileError, match="test file .*missing.json does not exist"):
         read_json_file(tmp_path / "missing.json", SCHEMA, "test file")
