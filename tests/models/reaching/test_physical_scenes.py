@@ -61,7 +61,8 @@ def test_unreachable_targets_are_an_error_unless_allowed(scene, tmp_path, capsys
     assert main(["reach", "--scene", str(path), "--timing", "fixed", "--json"]) == 2
     out = capsys.readouterr()
     assert out.out == "" and out.err.count("\n") == 1
-    assert "targets [5] are out of reach (up to 0.553 m beyond" in out.err and "--allow-unreachable" in out.err
+    assert "targets [5] are out of reach (up to 0.553 m beyond" in out.err
+    assert "--allow-unreachable" in out.err
     assert main(["reach", "--scene", str(path), "--timing", "fixed", "--allow-unreachable", "--json"]) == 0
     record = json.loads(capsys.readouterr().out)
     assert [u["goal"] for u in record["unreachable"]] == [5]
