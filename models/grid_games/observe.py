@@ -13,6 +13,7 @@ P(blue cooperates) and P(yellow cooperates) in that round, by the model the play
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -168,6 +169,7 @@ def parse_recorded_match(data, game: MarkovGame | None = None, game_name: str | 
     return RecordedMatch(game=named, lesion=lesion if isinstance(lesion, str) else None, rounds=rounds)
 
 
+@functools.cache
 def recorded_match_schema() -> dict:
     """The JSON Schema of a recorded match file: ``"rounds"`` (1 to the command's most rounds),
     each with ``"moves"`` (pairs of actions, by name or 0-4) and optionally ``"states"`` (one

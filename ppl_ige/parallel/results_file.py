@@ -18,6 +18,10 @@ from pathlib import Path
 __all__ = ["ResultTable"]
 
 
+RUN_RECORD_SCHEMA = {"type": "object", "description": "the run's options"}
+"""The JSON Schema of a results file's run record (``<out>.run.json``): the options, as an object."""
+
+
 class ResultTable:
     """A CSV with a fixed header and a key column, opened for appending rows.
 
@@ -66,8 +70,7 @@ class ResultTable:
         if self.run_path.exists():
             from ppl_ige.validation import read_json_file
 
-            before = read_json_file(self.run_path, {"type": "object", "description": "the run's options"},
-                                    "--resume: the run record")
+            before = read_json_file(self.run_path, RUN_RECORD_SCHEMA, "--resume: the run record")
             changed = sorted(k for k in set(before) | set(self.run) if before.get(k) != self.run.get(k))
             if changed:
                 k = changed[0]

@@ -39,6 +39,8 @@ _VALIDATORS: dict[int, Draft202012Validator] = {}
 
 
 def _validator(schema: dict) -> Draft202012Validator:
+    """The checked validator of ``schema``, made once per schema object (the formats' schemas are
+    module constants, or built once: a schema built per call would add a validator per call)."""
     v = _VALIDATORS.get(id(schema))
     if v is None or v.schema is not schema:
         Draft202012Validator.check_schema(schema)

@@ -36,8 +36,8 @@ def test_the_servos_hold_the_start_pose(pen):
     hand = np.array([m.jnt_qposadr[m.actuator_trnid[a, 0]] for a in range(m.nu)])
     for _ in range(100):                                                    # 0.2 s
         mujoco.mj_step(m, d)
-    assert np.abs(d.qpos[hand] - pen.start[hand]).max() < 0.01              # measured 3e-4 rad
-    assert np.abs(d.qvel[hand]).max() < 0.05
+    assert np.abs(d.qpos[hand] - pen.start[hand]).max() < 0.006             # measured 4.2e-3 rad
+    assert np.abs(d.qvel[hand]).max() < 0.03                                # measured 0.022 rad/s
 
 
 def test_the_kinematic_chain_is_mujocos_on_random_poses(pen):
