@@ -347,11 +347,16 @@ def test_coordinate_reach_options(paths, data):
 @given(data=st.data())
 @settings(max_examples=examples(10))
 def test_manipulate_options(paths, data):
-    """manipulate: task, iterations, samples, direction, angle, pose (valid runs: 1-2 iterations and
-    samples; wild counts such as 1000000000 must be refused, not run)."""
+    """manipulate: hand, task, iterations, samples, horizon, direction, angle, pose, turn, sensor noise
+    (valid runs: 1-2 iterations and samples, the ADROIT hand on 5-8 steps; wild counts such as
+    1000000000 must be refused, not run)."""
     spec = {
         "--seed": SEEDS,
-        "--task": st.sampled_from(["twirl", "hold"]),
+        "--hand": st.sampled_from(["toy", "adroit"]),
+        "--task": st.sampled_from(["twirl", "hold", "reorient"]),
+        "--horizon": st.sampled_from(["5", "8"]),
+        "--turn": st.sampled_from(["yaw+", "pitch-"]),
+        "--sensor-noise": st.sampled_from(["0.002", "0.01"]),
         "--iterations": st.sampled_from(["1", "2"]),
         "--samples": st.sampled_from(["1", "2"]),
         "--direction": st.sampled_from(["ccw", "cw"]),
@@ -361,6 +366,7 @@ def test_manipulate_options(paths, data):
     argv = data.draw(command_line(["manipulate"], spec, ("--json",)))
     argv += [] if "--iterations" in argv else ["--iterations", "1"]
     argv += [] if "--samples" in argv else ["--samples", "1"]
+    argv += [] if "--horizon" in argv else ["--horizon", "8"]
     check(argv)
 
 

@@ -118,15 +118,18 @@ def fit_dynamics(
     F = np.empty((T, nx, nz))
     f = np.empty((T, nx))
     S = np.empty((T, nx, nx))
+    points = np.concatenate([X[:, :-1], U, X[:, 1:]], axis=2)  # (N, T, nx + nu + nx)
+    if prior is not None:
+        # every step's responsibilities in one pass: one Cholesky factor per component, not T
+        step_weights = np.exp(prior.log_responsibilities(points.reshape(N * T, -1))).reshape(N, T, -1).mean(0)
     for t in range(T):
-        pts = np.concatenate([X[:, t], U[:, t], X[:, t + 1]], axis=1)
+        pts = points[:, t]
         if prior is None:
             mu = pts.mean(0)
             d = pts - mu
             sigma = d.T @ d / N
         else:
-            w = np.exp(prior.log_responsibilities(pts)).mean(0)
-            mu0, sigma0 = prior.moment_match(w)
+            mu0, sigma0 = prior.moment_match(step_weights[t])
             mu, sigma = niw_posterior(pts, mu0, sigma0, strength)
         sigma[:nz, :nz] += regularization * np.eye(nz)
         Szz, Szy, Syy = sigma[:nz, :nz], sigma[:nz, nz:], sigma[nz:, nz:]

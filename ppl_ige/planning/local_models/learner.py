@@ -61,6 +61,8 @@ class IterationRecord:
     :param seconds_rollouts: seconds spent rolling out.
     :param seconds_fitting: seconds spent fitting (mixture prior, dynamics, cost expansion).
     :param seconds_lqg: seconds spent in the KL-bounded LQG step.
+    :param controller: the controller that ran (the one ``cost`` is of), so a learning curve can
+        be evaluated afresh, e.g. without exploration noise or from other starts.
     """
 
     cost: float
@@ -71,14 +73,15 @@ class IterationRecord:
     seconds_rollouts: float
     seconds_fitting: float
     seconds_lqg: float
+    controller: LinearGaussianController | None = field(default=None, repr=False, compare=False)
 
 
 @dataclass
 class LocalModelsPlan:
     """A learned skill: the final controller and the local models fitted to its rollouts.
 
-    :param states: (T+1, nx) the mean states under the final controller and model.
-    :param controls: (T, nu) the mean controls.
+    :param states: (T+1, nx) the mean of the final controller's rollouts (``sample_states``).
+    :param controls: (T, nu) the controller's mean control along them, ``K_t states_t + k_t``.
     :param gains: (T, nu, nx) the feedback ``K_t`` (``u = controls_t + gains_t (x - states_t)``).
     :param A: (T, nx, nx) and ``B`` (T, nx, nu): the learned dynamics' ``F_t = [A_t, B_t]``.
     :param controller: the final :class:`~ppl_ige.planning.local_models.LinearGaussianController`.
@@ -327,7 +330,9 @@ class LearnedLocalModels:
             if previous is not None:
                 step_mult = adapted_step_multiplier(*previous, ctrl, dyn, expansion, step_mult)
             if i == self.iterations:
-                history.append(IterationRecord(cost, np.nan, np.nan, np.nan, np.nan, t1 - t0, t2 - t1, 0.0))
+                history.append(
+                    IterationRecord(cost, np.nan, np.nan, np.nan, np.nan, t1 - t0, t2 - t1, 0.0, ctrl)
+                )
                 if bar is not None:
                     bar.update()
                 break
@@ -337,7 +342,7 @@ class LearnedLocalModels:
             predicted = expected_cost(C, c, c0, mu, sigma)
             t3 = time.perf_counter()
             previous = (dyn, ctrl, expansion)
-            record = IterationRecord(cost, epsilon, eta, kl, predicted, t1 - t0, t2 - t1, t3 - t2)
+            record = IterationRecord(cost, epsilon, eta, kl, predicted, t1 - t0, t2 - t1, t3 - t2, ctrl)
             history.append(record)
             if callback is not None:
                 callback(i, record)
@@ -347,11 +352,14 @@ class LearnedLocalModels:
             ctrl = new
         if bar is not None:
             bar.close()
-        mu, _ = trajectory_distribution(dyn, ctrl)
+        # The nominal is the mean of the final controller's rollouts on the body, where the local
+        # models were fitted, not the models' own prediction from x_0, which compounds every
+        # step's misfit over T steps (on the ADROIT pen, its spin by up to 3.8 rad in 30 steps).
+        states = X.mean(0)
         nx = body.nx
         return LocalModelsPlan(
-            states=mu[:, :nx].copy(),
-            controls=mu[:-1, nx:].copy(),
+            states=states,
+            controls=np.einsum("tij,tj->ti", ctrl.K, states[:-1]) + ctrl.k,
             gains=ctrl.K.copy(),
             A=dyn.F[:, :, :nx].copy(),
             B=dyn.F[:, :, nx:].copy(),

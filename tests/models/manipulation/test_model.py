@@ -11,6 +11,7 @@ import torch
 
 from ppl_ige.models import manipulation as M
 from ppl_ige.models.cli import main
+from ppl_ige.models.manipulation.goal_reading import goal_reading, ilqg_demonstrations
 from ppl_ige.physics import Body
 from ppl_ige.planning.local_models import LearnedLocalModels
 
@@ -122,20 +123,36 @@ def test_sensor_matches_mujoco_kinematics(body):
     assert np.allclose(angle, X[:, 0], atol=1e-9)
 
 
-def test_goal_inference_reads_direction_and_angle_of_a_twirl(body):
-    candidates, tasks = M.goal_tasks(body, "twirl", horizon=30)
-    planner = LearnedLocalModels(iterations=3, samples=4, seed=0)
+def test_goal_reading_of_demonstrations_by_ilqg_falls_with_sensor_noise(body):
+    """The observer's four twirl skills are learned (3 iterations x 4 rollouts); the
+    demonstrations are not theirs but iLQG's on the true model, run closed loop with iLQG's own
+    gains and servo noise, 5 of each goal; the observer sees only the fingertips and the rim mark.
+
+    Measured (2026-12-22) over five draws of the sensor noise: at 1 cm the final MAP is right for
+    18-20 of the 20 and the true goal's mean posterior is 0.93-0.98; at 10 cm 0.38-0.46; at 30 cm
+    the rate is 6-9 of 20 and the mean posterior 0.27-0.30, near chance (0.25)."""
     import ppl_ige as ige
 
-    sensor = M.tracking_sensor(body)
+    candidates, tasks = M.goal_tasks(body, "twirl", horizon=30)
+    planner = LearnedLocalModels(iterations=3, samples=4, seed=0)
     with ige.handlers.cache():
-        for true in (0, 3):
-            plan = ige.plan(body, tasks[true], planner=planner)
-            _, y = M.demonstrate(body, plan, sensor, seed=true)
-            post = M.infer_goal(body, tasks, planner, sensor, y)
-            probs = post.probs("goal").numpy()
-            assert probs.argmax() == true and probs[true] > 0.9
-            assert post.step_probs("goal").shape == (31, len(candidates))
+        demos = ilqg_demonstrations(body, tasks, per_goal=5, seed=100)
+        readings = goal_reading(body, tasks, planner, demos, [0.01, 0.1, 0.3])
+    assert len(demos) == 20 and sorted({d.goal for d in demos}) == [0, 1, 2, 3]
+    # the demonstrations do what their goals ask: each twirl ends on its own side, past half its angle
+    for d in demos:
+        direction, angle = candidates[d.goal]
+        assert direction * d.states[-1, 0] > 0.5 * angle
+    truth = [d.goal for d in demos]
+    p_true = [float(np.mean(r.posterior[np.arange(20), truth])) for r in readings]
+    assert readings[0].rate >= 0.85 and p_true[0] >= 0.9
+    assert p_true[1] <= 0.55
+    assert readings[2].rate <= 0.6 and p_true[2] <= 0.4
+    assert np.allclose(readings[0].posterior.sum(1), 1.0)
+    with pytest.raises(ValueError, match="per_goal"):
+        ilqg_demonstrations(body, tasks, per_goal=0)
+    with pytest.raises(ValueError, match="control_std"):
+        ilqg_demonstrations(body, tasks, per_goal=1, control_std=-0.1)
 
 
 def test_bad_input(body):
@@ -171,7 +188,8 @@ def test_cli_json_contract_and_bad_input():
     status, out, _ = run_cli("manipulate", "--task", "hold", "--iterations", "1", "--samples", "3", "--json")
     assert status == 0
     res = json.loads(out)
-    assert res["task"] == "hold" and len(res["costs"]) == 2
+    assert res["task"] == "hold" and res["hand"] == "toy" and len(res["costs"]) == 2
+    assert res["trials"] == [3, 6] and res["ilqg_cost"] == res["reference_cost"] > 0
     gi = res["goal_inference"]
     assert len(gi["posterior"]) == len(gi["candidates"]) == 3 and gi["true"] == 0
     assert abs(sum(gi["posterior"]) - 1) < 1e-6
@@ -183,6 +201,12 @@ def test_cli_json_contract_and_bad_input():
         ["--direction", "up"],
         ["--task", "hold", "--pose", "fist"],
         ["--samples", "0"],
+        ["--hand", "robot"],
+        ["--turn", "yaw+"],
+        ["--task", "reorient"],
+        ["--horizon", "1"],
+        ["--sensor-noise", "nan"],
+        ["--sensor-noise", "0"],
     ):
         status, out, err = run_cli("manipulate", *argv)
         assert status == 2 and out == "" and len(err.strip().splitlines()) == 1
