@@ -16,7 +16,8 @@ valid inputs, warm: reach, 20-frame scene 3.5-3.8 s (7.4 s cold, the first run o
 park, the 90-frame built-in lot 7.3 s (20 frames 7.6 s); food-trucks one scenario 2.3 s, all 78
 scenarios 4.0 s, a path of one's own 2.5 s, --compare-people on Experiment 2 with 3 subjects and
 --boot 10 10.6 s;
-manipulate --iterations 1 --samples 1 1.3 s; coordinate-reach 2.6 s; grid-game 2 rounds 0.03 s;
+manipulate --iterations 1 --samples 1 1.3 s (--hand adroit --horizon 5-8, with its iLQG reference
+and demonstration, 12.7-13.3 s beside another job); coordinate-reach 2.6 s; grid-game 2 rounds 0.03 s;
 sweep grid-game 2 items 0.05 s; refusals by the parser or a file check under 0.05 s. Bases below
 are about 3x the slowest typical run of each command (cold start and a busy machine included).
 """
@@ -41,7 +42,7 @@ BASE_SECONDS = {
     "park": 30.0,
     "food-trucks": 35.0,
     "coordinate-reach": 15.0,
-    "manipulate": 10.0,
+    "manipulate": 40.0,
     "grid-game": 5.0,
     "batch": 30.0,
     "sweep": 35.0,
