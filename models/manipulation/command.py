@@ -263,6 +263,7 @@ def run(args) -> int:
             "candidates": shown,
             "true": true,
             "posterior": posterior,
+            "posterior_per_frame": [[float(p) for p in row] for row in reading.step_posteriors[0]],
             "map_settled_frame": int(reading.settled[0]),
             "demonstrator": {
                 "planner": "iLQG on the true model",

@@ -121,6 +121,7 @@ class GoalReading:
     :param posterior: (n, K) the final posteriors.
     :param settled: (n,) the frame from which the true goal stays the MAP (T+1 where it never does).
     :param goals: (n,) the demonstrated goals.
+    :param step_posteriors: (n, T+1, K) the posterior after each frame.
     """
 
     noise_std: float
@@ -128,6 +129,7 @@ class GoalReading:
     posterior: np.ndarray
     settled: np.ndarray
     goals: np.ndarray
+    step_posteriors: np.ndarray = field(repr=False, default=None)
 
     @property
     def rate(self) -> float:
@@ -169,7 +171,7 @@ def goal_reading(
     out = []
     for j, level in enumerate(noise_levels):
         sensor = Sensor(body, sites=sites, noise_std=float(level))
-        right, posts, settled = [], [], []
+        right, posts, settled, steps = [], [], [], []
         for i, demo in enumerate(demonstrations):
             clean = sensor.observe(torch.as_tensor(demo.states)).numpy()
             rng = np.random.default_rng(seed + 1000 * j + i)
@@ -178,7 +180,13 @@ def goal_reading(
             probs = post.probs("goal").numpy()
             right.append(int(probs.argmax()) == demo.goal)
             posts.append(probs)
-            settled.append(settling_frame(post.step_probs("goal").numpy(), demo.goal))
+            step = post.step_probs("goal").numpy()
+            steps.append(step)
+            settled.append(settling_frame(step, demo.goal))
         goals = np.array([d.goal for d in demonstrations])
-        out.append(GoalReading(float(level), np.array(right), np.array(posts), np.array(settled), goals))
+        out.append(
+            GoalReading(
+                float(level), np.array(right), np.array(posts), np.array(settled), goals, np.array(steps)
+            )
+        )
     return out

@@ -102,6 +102,8 @@ def test_manipulate_adroit_json_contract():
     gi = res["goal_inference"]
     assert gi["candidates"][gi["true"]] == {"direction": "cw", "angle": 0.5}
     assert len(gi["posterior"]) == 2 and abs(sum(gi["posterior"]) - 1) < 1e-9
+    per_frame = np.asarray(gi["posterior_per_frame"])
+    assert per_frame.shape == (11, 2) and np.allclose(per_frame[-1], gi["posterior"])
     assert "S_thtip" in gi["observed_sites"] and gi["demonstrator"]["planner"].startswith("iLQG")
     for argv in (
         ["--hand", "adroit", "--task", "hold"],
