@@ -220,7 +220,7 @@ def per_particle(log_prob, num: int, max_plate_nesting: int) -> torch.Tensor:
 
 
 def site_values(site, max_plate_nesting: int) -> torch.Tensor:
-    """A site's particle values with the particles first: (N, *plates, *event).
+    """A site's particle values with the particles first: ``(N, *plates, *event)``.
 
     Plate dimensions of size 1 (plates the site is not in) are dropped.
     """
@@ -244,13 +244,13 @@ def is_discrete(site) -> bool:
 
 
 def support_of(site) -> torch.Tensor:
-    """A discrete site's support, (K, *event), in ``enumerate_support`` order (as ``enumerate``)."""
+    """A discrete site's support, ``(K, *event)``, in ``enumerate_support`` order (as ``enumerate``)."""
     values = site["fn"].enumerate_support(expand=False)
     return values.reshape((values.shape[0],) + tuple(site["fn"].event_shape))
 
 
 def indicators(values: torch.Tensor, support: torch.Tensor) -> torch.Tensor:
-    """(N, *plates, K) float: whether each particle's value is support value k."""
+    """``(N, *plates, K)`` float: whether each particle's value is support value k."""
     event_dim = support.dim() - 1
     v = values.unsqueeze(values.dim() - event_dim)
     eq = v == support.to(values.dtype)
@@ -260,13 +260,14 @@ def indicators(values: torch.Tensor, support: torch.Tensor) -> torch.Tensor:
 
 
 def weighted_histogram(log_weights: torch.Tensor, ind: torch.Tensor) -> torch.Tensor:
-    """Marginal probabilities from weights: (..., N) weights x (N, *plates, K) -> (..., *plates, K)."""
+    """Marginal probabilities from weights: (..., N) weights x ``(N, *plates, K)``
+    -> ``(..., *plates, K)``."""
     w = normalize(log_weights).exp().to(ind.dtype)
     return torch.tensordot(w, ind, dims=([-1], [0]))
 
 
 def weighted_mean(log_weights: torch.Tensor, values: torch.Tensor) -> torch.Tensor:
-    """Weighted mean: (..., N) weights x (N, *shape) -> (..., *shape)."""
+    """Weighted mean: (..., N) weights x ``(N, *shape)`` -> ``(..., *shape)``."""
     dtype = values.dtype if values.is_floating_point() else torch.get_default_dtype()
     w = normalize(log_weights).exp().to(dtype)
     return torch.tensordot(w, values.to(dtype), dims=([-1], [0]))

@@ -21,12 +21,12 @@ class Posterior:
     :param log_evidence: log p(all observations).
     :param log_evidence_se: its Monte Carlo standard error (0 for enumeration).
     :param marginals: site -> probabilities over ``supports[site]``, shape (K,) (or
-        (*plates, K)); exact under enumeration, weighted histograms for the samplers.
-    :param supports: site -> the K support values, shape (K, *event).
+        ``(*plates, K)``); exact under enumeration, weighted histograms for the samplers.
+    :param supports: site -> the K support values, shape ``(K, *event)``.
     :param step_names: the observed sites in execution order (the model's steps).
     :param step_marginals: site -> (T, K) posterior after each step (row t: steps 0..t seen).
     :param step_log_evidence: (T,) log p(observations 0..t).
-    :param samples: site -> (N, *shape) particle values (samplers only).
+    :param samples: site -> ``(N, *shape)`` particle values (samplers only).
     :param log_weights: (N,) normalised log weights of ``samples`` (samplers only).
     :param ess: effective sample size of the final weights (samplers only).
     :param diagnostics: anything else a method reports (resampling steps, acceptance rates).
@@ -63,7 +63,7 @@ class Posterior:
         return self._need(site, self.marginals, "marginal")
 
     def support(self, site: str) -> torch.Tensor:
-        """The support values of a discrete site, shape (K, *event), in ``probs`` order."""
+        """The support values of a discrete site, shape ``(K, *event)``, in ``probs`` order."""
         return self._need(site, self.supports, "support")
 
     def map(self, site: str):

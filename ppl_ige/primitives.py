@@ -10,15 +10,15 @@ messages.
 The default implementations delegate to the objects they are given, so a new body or
 agent joins the engine by providing the method named below:
 
-=================  ===============================================  ===========================
-primitive          default implementation                           returns
-=================  ===============================================  ===========================
-``plan``           ``(planner or body.default_planner)(body, task)`` a plan (e.g. ``ilqg.Plan``)
+=================  =================================================  ===========================
+primitive          default implementation                             returns
+=================  =================================================  ===========================
+``plan``           ``(planner or body.default_planner)(body, task)``  a plan (e.g. ``ilqg.Plan``)
 ``simulate``       ``body.simulate(plan, **options)``                 states, shape (..., T+1, nx)
 ``act``            ``agent.policy(belief, state, world)``             a distribution over actions
 ``perceive``       ``agent.percept_distribution(state, world)``       a distribution over percepts
 ``update_belief``  ``agent.belief_transition(belief, state, world)``  a distribution over beliefs
-=================  ===============================================  ===========================
+=================  =================================================  ===========================
 
 The objects' side of each row is a ``typing.Protocol`` in :mod:`ppl_ige.protocols`.
 

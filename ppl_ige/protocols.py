@@ -89,9 +89,9 @@ class Planner(Protocol):
 
 @runtime_checkable
 class Plan(Protocol):
-    """A trajectory plan: nominal states (*b, T+1, nx) and controls (*b, T, nu), feedback gains
-    (*b, T, nu, nx) and the closed loop's linearization ``A`` (*b, T, nx, nx), ``B``
-    (*b, T, nx, nu); indexing selects goals of the batch."""
+    """A trajectory plan: nominal states ``(*b, T+1, nx)`` and controls ``(*b, T, nu)``, feedback gains
+    ``(*b, T, nu, nx)`` and the closed loop's linearization ``A`` ``(*b, T, nx, nx)``, ``B``
+    ``(*b, T, nx, nu)``; indexing selects goals of the batch."""
 
     states: Any
     controls: Any

@@ -1,5 +1,5 @@
-"""The JSON Schemas of the BToM data files (:mod:`.data`), checked whole by the validation layer
-(:func:`ppl_ige.validation.read_json_file`) before any model reads them.
+"""The JSON Schemas of the BToM data files (:mod:`~ppl_ige.models.btom.data`), checked whole by the validation
+layer (:func:`ppl_ige.validation.read_json_file`) before any model reads them.
 
 Each schema describes what the code relies on: every key it indexes, the types, the nesting,
 the lengths it assumes (3 worlds a wall layout, 3 desire / belief values a scenario, 6 rated

@@ -51,7 +51,7 @@ def fetch_release(dest: str | os.PathLike | None = None, *, source: str | os.Pat
     :param url: where the zip archive is (default GitHub's, :data:`RELEASE_URL`).
     :param progress: a tqdm progress bar for the download.
     :param timeout: seconds to wait for the server before giving up.
-    :returns: ``dest``, now holding the files :mod:`.data` reads.
+    :returns: ``dest``, now holding the files :mod:`~ppl_ige.models.btom.data` reads.
     :raises FetchError: no network, a partial download, a checksum mismatch, or a folder or
         archive that is not the release; nothing is left half-written.
     """

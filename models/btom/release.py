@@ -262,7 +262,7 @@ def convert_exp1(release_dir: str | os.PathLike) -> dict[str, object]:
 
 
 def convert_exp2(release_dir: str | os.PathLike) -> dict[str, object]:
-    """``exp2_reference_predictions.json`` from WhatisWhere/Data/*/results/results.mat, and
+    """``exp2_reference_predictions.json`` from ``WhatisWhere/Data/*/results/results.mat``, and
     ``exp2_stimuli.json`` from :func:`.carts_stimuli.exp2_stimuli` (code, not release files).
 
     Each model's ``results`` is (6 arrangements, 19 scenarios in model order, 20 betas),

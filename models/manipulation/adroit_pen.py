@@ -4,7 +4,7 @@ exact quadratic costs and their candidate goals.
 The pen sits in the palm of :class:`ppl_ige.physics.adroit.AdroitBody` ("pen" scene); its six
 degrees of freedom are the slides ``OBJTx, OBJTy, OBJTz`` and the hinges ``OBJRx, OBJRy, OBJRz``.
 Reorienting it by ``(drx, dry)`` is the cost, quadratic in ``z = [x; u]``
-(:class:`ppl_ige.planning.tasks.QuadraticTask`), per control step
+(:class:`ppl_ige.planning.tasks.QuadraticTask`), per control step::
 
     l_t = w_r/2 |r - (r_0 + d)|^2 + w_p/2 |p - p_0|^2 + w_q/2 |q_hand - q_hand,0|^2
           + w_v/2 |qvel|^2 + w_u/2 |u - u_rest|^2,

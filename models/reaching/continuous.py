@@ -79,7 +79,7 @@ def reaching_continuous_model(scene: ReachingScene, observed, bank: PlanBank):
 class ScaledSensor:
     """A sensor whose noise std is ``scale`` x the base sensor's, one scale per particle.
 
-    ``covariance`` has the scales' batch shape, (*s, m, m); ``observe`` and ``jacobian``
+    ``covariance`` has the scales' batch shape, ``(*s, m, m)``; ``observe`` and ``jacobian``
     are the base sensor's, computed once per distinct state trajectory (the particles share
     16 plans).
     """

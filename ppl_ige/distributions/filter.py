@@ -16,12 +16,12 @@ __all__ = ["TrajectoryFilter"]
 
 
 class TrajectoryFilter:
-    """The filter run online: ``update(y)`` takes the next frame, returns its log-likelihood (*b,).
+    """The filter run online: ``update(y)`` takes the next frame, returns its log-likelihood ``(*b,)``.
 
     Uses the likelihood's precomputed gains while no frame has been lost; after a lost
     frame it carries the covariance itself (the Joseph form
     ``P_{t|t} = (I - G H) P (I - G H)ᵀ + G R Gᵀ``, a few more batched products per frame).
-    ``log_likelihood`` holds the running total (*b,), i.e. ``log p(y_{0:t} | plan)`` per goal.
+    ``log_likelihood`` holds the running total ``(*b,)``, i.e. ``log p(y_{0:t} | plan)`` per goal.
 
     :param track: the ``TrajectoryLikelihood`` whose plan, sensor and noise it filters.
     """
@@ -38,7 +38,7 @@ class TrajectoryFilter:
         """Take frame t's observation.
 
         :param y: (m,) the observation (NaN: lost).
-        :returns: ``log p(y_t | y_{0:t-1})`` per goal, (*b,); 0 for a lost frame.
+        :returns: ``log p(y_t | y_{0:t-1})`` per goal, ``(*b,)``; 0 for a lost frame.
         """
         tr, pre = self.track, self.track.precomputation
         if self.t >= tr.frames:

@@ -27,7 +27,7 @@ def filtered_states(track, observed) -> tuple[torch.Tensor, torch.Tensor]:
 
     :param track: a :class:`~ppl_ige.distributions.TrajectoryLikelihood`.
     :param observed: k <= ``track.frames`` rows (k, m) or (k, n_sites, 3); NaN rows are lost.
-    :returns: ``x̂_{t|t}`` (k, *b, nx) and ``P_{t|t}`` (k, *b, ndx, ndx) for t = 0 .. k-1.
+    :returns: ``x̂_{t|t}`` ``(k, *b, nx)`` and ``P_{t|t}`` ``(k, *b, ndx, ndx)`` for t = 0 .. k-1.
     """
     if track.relinearize:
         raise ValueError("filtered_states: only the precomputed filter (relinearize=False)")

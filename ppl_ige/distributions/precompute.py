@@ -55,11 +55,11 @@ class Schedule(NamedTuple):
 
     Arrays are indexed by frame t (leading dim), then the plan's batch dims ``*b``.
 
-    :param L: (n, *b, m, m) Cholesky factor of the innovation covariance ``S_t``.
-    :param Linv: (n, *b, m, m) its inverse.
-    :param logdet: (n, *b) ``Σ log diag L`` (half the log-determinant of ``S_t``).
-    :param G: (n, *b, nx, m) Kalman gains (0 where the frame is lost).
-    :param P: (n, *b, nx, nx) predicted covariances ``P_{t|t-1}``.
+    :param L: ``(n, *b, m, m)`` Cholesky factor of the innovation covariance ``S_t``.
+    :param Linv: ``(n, *b, m, m)`` its inverse.
+    :param logdet: ``(n, *b)`` ``Σ log diag L`` (half the log-determinant of ``S_t``).
+    :param G: ``(n, *b, nx, m)`` Kalman gains (0 where the frame is lost).
+    :param P: ``(n, *b, nx, nx)`` predicted covariances ``P_{t|t-1}``.
     """
 
     L: torch.Tensor
@@ -72,11 +72,11 @@ class Schedule(NamedTuple):
 class Precomputation:
     """``ȳ_t``, ``H_t`` at the nominal states, ``F_t``, ``Q_t``, and the schedule with every frame seen.
 
-    With the plan's arrays (float64 tensors) ``X`` (*b, T+1, nx), ``A`` (*b, T, nx, nx),
-    ``B`` (*b, T, nx, nu), ``K`` (*b, T, nu, nx): ``F_t = A_t + B_t K_t``,
+    With the plan's arrays (float64 tensors) ``X`` ``(*b, T+1, nx)``, ``A`` ``(*b, T, nx, nx)``,
+    ``B`` ``(*b, T, nx, nu)``, ``K`` ``(*b, T, nu, nx)``: ``F_t = A_t + B_t K_t``,
     ``Q_t = B_t Σu B_tᵀ + Σx``, ``P_0 = Σ0`` for ``t < frames - 1``. Attributes are indexed
-    by frame first: ``Xbar`` (n, *b, nx), ``ybar`` (n, *b, m), ``H`` (n, *b, m, nx), ``F``
-    and ``Q`` (n-1, *b, nx, nx), ``Bs`` (n-1, *b, nx, nu), ``P0`` (*b, nx, nx), ``R`` (m, m),
+    by frame first: ``Xbar`` ``(n, *b, nx)``, ``ybar`` ``(n, *b, m)``, ``H`` ``(n, *b, m, nx)``, ``F``
+    and ``Q`` ``(n-1, *b, nx, nx)``, ``Bs`` ``(n-1, *b, nx, nu)``, ``P0`` ``(*b, nx, nx)``, ``R`` (m, m),
     ``full`` the :class:`Schedule` of n seen frames. Its only mutable part is a bounded
     memo of the schedules of other patterns of lost frames (:meth:`schedule`).
 
@@ -180,7 +180,7 @@ class Precomputation:
         :param y: (n, m) observations (lost rows finite placeholders).
         :param seen: (n,) bool.
         :param sched: the :class:`Schedule` of ``seen``.
-        :returns: ``ŷ`` (n, *b, m) and ``e = y - ŷ`` (n, *b, m).
+        :returns: ``ŷ`` ``(n, *b, m)`` and ``e = y - ŷ`` ``(n, *b, m)``.
         """
         n, b = y.shape[0], tuple(self.batch_shape)
         ybar, H, F = self.ybar.numpy(), self._np["H"], self._np["F"]

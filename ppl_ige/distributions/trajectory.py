@@ -124,9 +124,9 @@ class TrajectoryLikelihood(TorchDistribution):
     The library does not change torch's thread count; callers on tensors this small should
     run it under ``ppl_ige.threads.torch_threads(1)``.
 
-    :param plan: an object with numpy/torch arrays ``states`` (*b, T+1, nx), ``controls``
-        (*b, T, nu), ``gains`` (*b, T, nu, ndx), ``A`` (*b, T, ndx, ndx), ``B`` (*b, T, ndx, nu)
-        (e.g. ``ppl_ige.planning.Plan``).
+    :param plan: an object with numpy/torch arrays ``states`` ``(*b, T+1, nx)``, ``controls``
+        ``(*b, T, nu)``, ``gains`` ``(*b, T, nu, ndx)``, ``A`` ``(*b, T, ndx, ndx)``,
+        ``B`` ``(*b, T, ndx, nu)`` (e.g. ``ppl_ige.planning.Plan``).
     :param sensor: the observation model: ``observe(x)``, ``jacobian(x)`` (or both at once from
         ``observe_and_jacobian(x)`` where it has one), ``covariance``
         (:class:`Sensor`, :class:`LinearSensor`).
@@ -189,7 +189,7 @@ class TrajectoryLikelihood(TorchDistribution):
         decomposition); their cumulative sum over frames is the log-likelihood of every prefix.
 
         :param observed: k <= frames rows (k, m) or (k, n_sites, 3); NaN rows are lost frames.
-        :returns: (*b, k), 0 where a frame is lost.
+        :returns: ``(*b, k)``, 0 where a frame is lost.
         """
         y, seen = self._check(observed)
         pre = self.precomputation
@@ -211,7 +211,7 @@ class TrajectoryLikelihood(TorchDistribution):
         """``log p(y_{0:k-1} | plan)``.
 
         :param value: k <= frames observed rows (NaN rows: lost).
-        :returns: (*b,).
+        :returns: ``(*b,)``.
         """
         return self.log_likelihoods(value).sum(-1)
 
@@ -236,11 +236,11 @@ class TrajectoryLikelihood(TorchDistribution):
         of frame t+1.
 
         :param t: frame index.
-        :param delta: (*b, ndx) predicted deviation ``δ̂_{t|t-1}`` (tangent space).
-        :param P: (*b, ndx, ndx) its covariance ``P_{t|t-1}``.
+        :param delta: ``(*b, ndx)`` predicted deviation ``δ̂_{t|t-1}`` (tangent space).
+        :param P: ``(*b, ndx, ndx)`` its covariance ``P_{t|t-1}``.
         :param y_t: (m,) the observation, or None for a lost frame.
-        :returns: ``(h, L, δ̂_{t+1|t}, P_{t+1|t})``: the predictive mean (*b, m), its Cholesky
-            factor (*b, m, m), the next deviation and covariance.
+        :returns: ``(h, L, δ̂_{t+1|t}, P_{t+1|t})``: the predictive mean ``(*b, m)``, its Cholesky
+            factor ``(*b, m, m)``, the next deviation and covariance.
         """
         pre = self.precomputation
         displaced = getattr(self.sensor, "displaced", None)
@@ -260,7 +260,8 @@ class TrajectoryLikelihood(TorchDistribution):
         return h, L, delta, P
 
     def _ekf_pass(self, y: torch.Tensor, seen: torch.Tensor):
-        """The relinearized EKF over the observed frames: means (n, *b, m), Cholesky factors (n, *b, m, m)."""
+        """The relinearized EKF over the observed frames: means ``(n, *b, m)``, Cholesky factors
+        ``(n, *b, m, m)``."""
         pre = self.precomputation
         delta = pre.Xbar.new_zeros(*self.plan_batch_shape, self.nx)
         P = pre.P0.clone()
@@ -283,7 +284,7 @@ class TrajectoryLikelihood(TorchDistribution):
     def sample(self, sample_shape=torch.Size()) -> torch.Tensor:
         """Observations drawn from the linearized model.
 
-        :returns: (*sample_shape, *b, frames, m).
+        :returns: ``(*sample_shape, *b, frames, m)``.
         """
         pre = self.precomputation
         shape = torch.Size(sample_shape) + self.plan_batch_shape

@@ -4,7 +4,7 @@ With a :class:`~ppl_ige.planning.plan_atlas.PlanAtlas` (plans on a grid of table
 each node's EKF precomputation (:mod:`ppl_ige.distributions.precompute`: predicted
 observations ``ȳ_t``, Jacobians ``H_t``, closed-loop dynamics ``F_t``, Kalman gains ``G_t``
 and whitening factors ``L_t⁻¹``, all independent of the data) is tabled once per frame. A
-target ``g`` anywhere in the atlas gets the bilinear blend of its cell's four rows:
+target ``g`` anywhere in the atlas gets the bilinear blend of its cell's four rows::
 
     ŷ_t = ȳ_t(g) + H_t(g) δ̂_t,   z_t = L_t⁻¹(g) (y_t - ŷ_t),   δ̂_{t+1} = F_t(g) (δ̂_t + G_t(g) (y_t - ŷ_t)),
     log p(y_t | y_{0:t-1}, g) = -|z_t|²/2 + Σ log diag L_t⁻¹(g) - (m/2) log 2π

@@ -10,6 +10,8 @@ from ..primitives import PRIMITIVE_TYPES
 class RecordMessenger(Messenger):
     """Keep every message of the given types, in order, as ``(type, name, args, kwargs, value)``.
 
+    ::
+
         with ige.handlers.record() as rec:
             enumerate(reaching, scene, frames)
         plans = rec.values("plan")

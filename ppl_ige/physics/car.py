@@ -5,16 +5,16 @@ joints (slide ``x``, slide ``y``, hinge ``yaw``, all about the chassis centre) a
 front wheel on a hinge ``steer``; ``nq == nv == 4``, state ``x = [x, y, yaw, steer, ẋ, ẏ,
 yaw_rate, steer_rate]``. Four actuators:
 
-=============  ====================================================================  ========
-actuator       force                                                                 control
-=============  ====================================================================  ========
-``speed``      velocity servo along the chassis axis at the rear axle:               m/s
-               ``F = k_v (u - v_long)``
-``steer``      position servo on the steering hinge: ``τ = k_p (u - δ) - k_d δ̇``   rad
-``rear_tire``  lateral tyre at the rear axle: ``F = -c v_lat``  (passive)            none
-``front_tire`` lateral tyre at the front wheel, in the steered wheel's frame:         none
-               ``F = -c v_lat``  (passive)
-=============  ====================================================================  ========
+==============  ====================================================================  ========
+actuator        force                                                                 control
+==============  ====================================================================  ========
+``speed``       velocity servo along the chassis axis at the rear axle:               m/s
+                ``F = k_v (u - v_long)``
+``steer``       position servo on the steering hinge: ``τ = k_p (u - δ) - k_d δ̇``     rad
+``rear_tire``   lateral tyre at the rear axle: ``F = -c v_lat``  (passive)            none
+``front_tire``  lateral tyre at the front wheel, in the steered wheel's frame:         none
+                ``F = -c v_lat``  (passive)
+==============  ====================================================================  ========
 
 The two tyres have zero gain (their controls do nothing; MuJoCo 4 still gives every actuator
 a control slot, so ``nu == 4`` and the last two controls stay at 0 in a plan). With stiff

@@ -3,6 +3,8 @@
 For each target ``t`` (world frame, metres) this solves the bounded nonlinear least-squares
 problem
 
+::
+
     min_dq  1/2 |p_site(q(dq)) - t|^2   subject to   lb <= dq <= ub,
     q(dq) = mj_integratePos(qpos0, dq),
 

@@ -163,14 +163,15 @@ class Simulation:
         """Closed-loop rollouts of a plan, ``u_t = controls_t + K_t (x_t ⊖ states_t) + N(0, s²)``,
         stepped with ``mujoco.batch`` (:meth:`closed_loop`).
 
-        :param plan: has ``states`` (*b, T+1, nx), ``controls`` (*b, T, nu), ``gains`` (*b, T, nu, ndx).
-        :param start: start state, broadcast against (*b, nx) (default the plan's first state).
+        :param plan: has ``states`` ``(*b, T+1, nx)``, ``controls`` ``(*b, T, nu)``,
+            ``gains`` ``(*b, T, nu, ndx)``.
+        :param start: start state, broadcast against ``(*b, nx)`` (default the plan's first state).
         :param control_noise: the standard deviation ``s`` (scalar or (nu,)).
         :param n: number of noisy rollouts per goal (None: one, without the leading dim).
         :param seed: anything ``numpy.random.default_rng`` takes.
         :param return_controls: also return the applied (noisy, clipped) controls.
-        :returns: states (n, *b, T+1, nx), or (*b, T+1, nx) when ``n`` is None; with
-            ``return_controls`` also the controls (n, *b, T, nu).
+        :returns: states ``(n, *b, T+1, nx)``, or ``(*b, T+1, nx)`` when ``n`` is None; with
+            ``return_controls`` also the controls ``(n, *b, T, nu)``.
         """
         Xn, Un, Kn = np.asarray(plan.states), np.asarray(plan.controls), np.asarray(plan.gains)
         b, T = Un.shape[:-2], Un.shape[-2]

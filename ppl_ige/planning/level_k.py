@@ -4,7 +4,7 @@ Level 0 plans as if alone on the map: value iteration over its own cell
 (:meth:`MarkovGame.solo_transition`), Boltzmann policy ``pi^0_i(a_i | c_i)``, lifted to joint
 states by reading its own cell. Level k best-responds to the other player at level k - 1,
 whose policy is folded into the transitions, which turns the game into an MDP over joint
-states and the player's own actions:
+states and the player's own actions::
 
     P^k_i(s, a_i, s') = sum_{a_-i} pi^{k-1}_{-i}(a_-i | s) P(s, (a_i, a_-i), s'),
     R^k_i(s, a_i)     = sum_{a_-i} pi^{k-1}_{-i}(a_-i | s) R_i(s, (a_i, a_-i)),

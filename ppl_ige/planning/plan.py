@@ -17,20 +17,20 @@ class Plan:
     The policy is ``u_t = controls_t + gains_t (x_t - states_t)`` (Todorov & Li 2005).
     Arrays are numpy float64; ``*b`` is the task's batch shape.
 
-    :param states: (*b, T+1, nx) nominal states x_0 .. x_T.
-    :param controls: (*b, T, nu) nominal controls.
-    :param gains: (*b, T, nu, ndx) feedback gains ``K_t`` on the tangent-space deviation
+    :param states: ``(*b, T+1, nx)`` nominal states x_0 .. x_T.
+    :param controls: ``(*b, T, nu)`` nominal controls.
+    :param gains: ``(*b, T, nu, ndx)`` feedback gains ``K_t`` on the tangent-space deviation
         ``x_t ⊖ states_t`` (``ndx = 2 nv + na``; ``= nx`` for hinges and slides).
-    :param A: (*b, T, ndx, ndx) ``∂f/∂x`` around the nominal (tangent space).
-    :param B: (*b, T, ndx, nu) ``∂f/∂u`` around the nominal.
-    :param cost: (*b,) the task's cost of the nominal.
-    :param iterations: (*b,) int, iLQG iterations.
-    :param converged: (*b,) bool: the iterations converged and the goal was reached.
-    :param final_error: (*b,) the task's error at x_T (metres).
+    :param A: ``(*b, T, ndx, ndx)`` ``∂f/∂x`` around the nominal (tangent space).
+    :param B: ``(*b, T, ndx, nu)`` ``∂f/∂u`` around the nominal.
+    :param cost: ``(*b,)`` the task's cost of the nominal.
+    :param iterations: ``(*b,)`` int, iLQG iterations.
+    :param converged: ``(*b,)`` bool: the iterations converged and the goal was reached.
+    :param final_error: ``(*b,)`` the task's error at x_T (metres).
     :param dt: seconds per control step.
-    :param reached: (*b,) bool: ``final_error`` within the task's tolerance (all True for a
+    :param reached: ``(*b,)`` bool: ``final_error`` within the task's tolerance (all True for a
         task without one); None where the planner does not say.
-    :param out_of_reach: (*b,) metres by which the goal lies beyond anything the body can
+    :param out_of_reach: ``(*b,)`` metres by which the goal lies beyond anything the body can
         reach (0 within reach); None where the planner does not say.
     :param timing: seconds spent per phase (not part of the cache key or equality).
     """

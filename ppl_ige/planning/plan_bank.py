@@ -14,7 +14,7 @@ class PlanBank:
     """A planner for continuous targets: each target planned once, warm-started from its nearest neighbour.
 
     ``bank(body, task)`` (the planner protocol of ``ige.plan``) returns the plans of
-    ``task.targets`` (*b, 3): targets planned before are served from the bank; the new ones are
+    ``task.targets`` ``(*b, 3)``: targets planned before are served from the bank; the new ones are
     planned in one batched iLQG call, each starting from the controls of the nearest target
     already in the bank (warm starts from a neighbouring goal's plan, docs/architecture.md, Batching).
 

@@ -29,11 +29,11 @@ class StackedPlan:
     (``()`` for an int: the arrays of one goal); an ``IndexError`` for more indices than
     batch axes.
 
-    :param states: (*b, T+1, nx) the nominal states.
-    :param controls: (*b, T, nu) the nominal controls.
-    :param gains: (*b, T, nu, ndx) the feedback gains (tangent space).
-    :param A: (*b, T, ndx, ndx) the dynamics' state Jacobians along the nominal.
-    :param B: (*b, T, ndx, nu) the dynamics' control Jacobians.
+    :param states: ``(*b, T+1, nx)`` the nominal states.
+    :param controls: ``(*b, T, nu)`` the nominal controls.
+    :param gains: ``(*b, T, nu, ndx)`` the feedback gains (tangent space).
+    :param A: ``(*b, T, ndx, ndx)`` the dynamics' state Jacobians along the nominal.
+    :param B: ``(*b, T, ndx, nu)`` the dynamics' control Jacobians.
     """
 
     states: np.ndarray

@@ -1,6 +1,6 @@
 """Continuous timing: any duration and onset, for importance sampling and SMC.
 
-The grid model (:mod:`.program`) enumerates durations and onsets exactly. Here they are
+The grid model (:mod:`~ppl_ige.goals.timing.program`) enumerates durations and onsets exactly. Here they are
 continuous::
 
     goal     ~ P(goal)

@@ -69,7 +69,7 @@ class TimingGrid:
     :param fixed_duration: the duration (frames) of the fixed-timing lesion: the scene's own
         horizon, which is on the grid.
     :param mean_times: (K,) each goal's prior median duration, seconds (the continuous model's
-        log-normal, :mod:`.continuous`); None where the grid was given by hand.
+        log-normal, :mod:`~ppl_ige.goals.timing.continuous`); None where the grid was given by hand.
     :param log_std: that log-normal's ``σ``.
     """
 

@@ -5,6 +5,8 @@ Before its onset and after its arrival a movement is a hold: the state rests at
 compensate gravity, else :meth:`~ppl_ige.physics.pose.Pose.gravity_compensation`), and
 the person's feedback keeps it there. That feedback is the infinite-horizon LQR of
 
+::
+
     J = Σ_t  δyᵀ δy / σ_p²  +  |δq|² / σ_q²  +  |δq̇|² / σ_v²  +  Σ_k (δu_k / s_k)²,
 
 ``δy = H δx`` the tracked sites' displacement, ``s_k`` actuator k's control scale

@@ -95,7 +95,7 @@ class ReachTask:
     per-state weights. ``h = hold_weight / d²`` (scaled as ``w``).
 
     :param site: the site that reaches (``"hand"``).
-    :param targets: (*batch, 3), one target per goal.
+    :param targets: ``(*batch, 3)``, one target per goal.
     :param control_weight: weight of the controls (scaled by ``1/s_k²``), > 0.
     :param position_weight: weight of the final distance to the target (scaled by ``1/d²``).
     :param velocity_weight: weight of the final joint velocities (scaled by ``τ²``).
