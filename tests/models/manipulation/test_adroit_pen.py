@@ -6,15 +6,12 @@ model, a controller the observer never has, as the demonstrator whose goal is re
 rate of the goal reading. The full runs (20 iterations, three seeds) are benchmarks/bench_adroit.py.
 """
 
-import io
 import json
-from contextlib import redirect_stderr, redirect_stdout
 
 import numpy as np
 import pytest
 
 import ppl_ige as ige
-from ppl_ige.models.cli import main
 from ppl_ige.models.manipulation.adroit_pen import (
     LEARNER_OPTIONS,
     PEN_TURNS,
@@ -28,6 +25,7 @@ from ppl_ige.models.manipulation.adroit_pen import (
 from ppl_ige.models.manipulation.goal_reading import goal_reading, ilqg_demonstrations
 from ppl_ige.physics.adroit import AdroitBody
 from ppl_ige.planning.local_models import LearnedLocalModels
+from tests.models.manipulation.test_model import run_cli
 
 
 @pytest.fixture(scope="module")
@@ -80,13 +78,6 @@ def test_goal_reading_of_ilqg_demonstrations_on_the_pen(pen):
     assert near.rate >= 10 / 12 and np.mean(near.posterior[np.arange(12), truth]) >= 0.85
     assert np.mean(far.posterior[np.arange(12), truth]) <= 0.7
     assert near.posterior.shape == (12, 2) and np.allclose(near.posterior.sum(1), 1.0)
-
-
-def run_cli(*argv):
-    out, err = io.StringIO(), io.StringIO()
-    with redirect_stdout(out), redirect_stderr(err):
-        status = main(list(argv))
-    return status, out.getvalue(), err.getvalue()
 
 
 def test_manipulate_adroit_json_contract():
