@@ -9,7 +9,8 @@ from __future__ import annotations
 
 import torch
 
-from .precompute import gaussian_log_density, symmetrized
+from .kalman import covariance_step
+from .precompute import gaussian_log_density
 from .sensors import DTYPE
 
 __all__ = ["TrajectoryFilter"]
@@ -19,8 +20,8 @@ class TrajectoryFilter:
     """The filter run online: ``update(y)`` takes the next frame, returns its log-likelihood ``(*b,)``.
 
     Uses the likelihood's precomputed gains while no frame has been lost; after a lost
-    frame it carries the covariance itself (the Joseph form
-    ``P_{t|t} = (I - G H) P (I - G H)ᵀ + G R Gᵀ``, a few more batched products per frame).
+    frame it carries the covariance itself (:func:`~.kalman.covariance_step`, a few more batched
+    products per frame).
     ``log_likelihood`` holds the running total ``(*b,)``, i.e. ``log p(y_{0:t} | plan)`` per goal.
 
     :param track: the ``TrajectoryLikelihood`` whose plan, sensor and noise it filters.
@@ -62,26 +63,21 @@ class TrajectoryFilter:
             z = (sched.Linv[t] @ e[..., None])[..., 0]
             ll = gaussian_log_density(z, sched.logdet[t], tr.m)
             self.delta = self.delta + (sched.G[t] @ e[..., None])[..., 0]
-            Pu = None
         else:
             P = pre.full.P[t] if self.P is None else self.P
+            predict = t + 1 < tr.frames
+            step = covariance_step(P, H, pre.R, pre.F[t] if predict else None, pre.Q[t] if predict else None,
+                                   seen)
+            ll = torch.zeros_like(self.log_likelihood)
             if seen:
-                S = symmetrized(H @ P @ H.transpose(-1, -2) + pre.R)
-                L = torch.linalg.cholesky(S)
                 e = y - yhat
-                z = torch.linalg.solve_triangular(L, e[..., None], upper=False)[..., 0]
-                ll = gaussian_log_density(z, torch.log(torch.diagonal(L, dim1=-2, dim2=-1)).sum(-1), tr.m)
-                G = torch.cholesky_solve(H @ P, L).transpose(-1, -2)
-                IKH = torch.eye(tr.nx, dtype=DTYPE) - G @ H
-                Pu = symmetrized(IKH @ P @ IKH.transpose(-1, -2) + G @ pre.R @ G.transpose(-1, -2))
-                self.delta = self.delta + (G @ e[..., None])[..., 0]
-            else:
-                ll = torch.zeros_like(self.log_likelihood)
-                Pu = P
+                z = (step.Linv @ e[..., None])[..., 0]
+                logdet = torch.log(torch.diagonal(step.L, dim1=-2, dim2=-1)).sum(-1)
+                ll = gaussian_log_density(z, logdet, tr.m)
+                self.delta = self.delta + (step.gain @ e[..., None])[..., 0]
+            self.P = step.P_next if predict else step.P_filtered
         if t + 1 < tr.frames:
             self.delta = (pre.F[t] @ self.delta[..., None])[..., 0]
-            if Pu is not None:
-                self.P = symmetrized(pre.F[t] @ Pu @ pre.F[t].transpose(-1, -2) + pre.Q[t])
         return self._advance(ll)
 
     def _advance(self, ll: torch.Tensor) -> torch.Tensor:

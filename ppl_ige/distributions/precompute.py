@@ -23,10 +23,11 @@ import torch
 from pyro.poutine.runtime import effectful
 
 from ..handlers.fingerprint import fingerprint
+from .kalman import covariance_step, symmetrized
 from .sensors import DTYPE, MotionNoise, diagonal_covariance
 
 __all__ = [
-    "Precomputation", "Schedule", "precompute", "precomputation_key", "ekf_precomputation", "symmetrized",
+    "Precomputation", "Schedule", "precompute", "precomputation_key", "ekf_precomputation",
     "gaussian_log_density",
 ]
 
@@ -43,11 +44,6 @@ def gaussian_log_density(z, logdet, m: int):
     :returns: (...).
     """
     return -0.5 * (z**2).sum(-1) - logdet - 0.5 * m * math.log(2 * math.pi)
-
-
-def symmetrized(P):
-    """:returns: ``(P + Pᵀ) / 2`` over the last two dimensions."""
-    return 0.5 * (P + P.transpose(-1, -2))
 
 
 class Schedule(NamedTuple):
@@ -120,9 +116,8 @@ class Precomputation:
     def schedule(self, seen: torch.Tensor) -> Schedule:
         """Covariances and gains for frames ``0..len(seen)-1`` with this pattern of lost frames.
 
-        The covariance recursion of the Kalman filter (numpy: several times faster than torch
-        on these tiny batched matrices), with ``W = L⁻¹ H P``: ``S = H P Hᵀ + R = L Lᵀ``, gain
-        ``G = P Hᵀ S⁻¹ = Wᵀ L⁻¹``, ``P_{t|t} = P - Wᵀ W``, ``P_{t+1|t} = F P_{t|t} Fᵀ + Q``.
+        The covariance recursion of the Kalman filter, :func:`~.kalman.covariance_step` per frame
+        (its numpy backend: several times faster than torch on these tiny batched matrices).
         It restarts from the full schedule's covariance at the first lost frame.
 
         :param seen: (n,) bool, n <= frames.
@@ -151,18 +146,13 @@ class Precomputation:
                 P = f[3][start]
         seen_np = seen.numpy()
         for t in range(start, n):
-            HP = H[t] @ P
-            S = HP @ H[t].swapaxes(-1, -2) + R
-            L[t] = np.linalg.cholesky(0.5 * (S + S.swapaxes(-1, -2)))
-            Linv[t] = np.linalg.inv(L[t])
-            Ps[t] = P
+            predict = t + 1 < self.frames
+            step = covariance_step(P, H[t], R, F[t] if predict else None, Q[t] if predict else None,
+                                   bool(seen_np[t]))
+            L[t], Linv[t], Ps[t] = step.L, step.Linv, P
             if seen_np[t]:
-                W = Linv[t] @ HP
-                G[t] = W.swapaxes(-1, -2) @ Linv[t]
-                P = P - W.swapaxes(-1, -2) @ W
-            if t + 1 < self.frames:
-                P = F[t] @ P @ F[t].swapaxes(-1, -2) + Q[t]
-                P = 0.5 * (P + P.swapaxes(-1, -2))
+                G[t] = step.gain
+            P = step.P_next if predict else step.P_filtered
         if self._full_np is None:
             self._full_np = (L, Linv, G, Ps)
         logdet = np.log(np.diagonal(L, axis1=-2, axis2=-1)).sum(-1)

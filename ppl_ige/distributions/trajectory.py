@@ -56,7 +56,8 @@ from pyro.distributions import TorchDistribution
 from torch.distributions import constraints
 
 from .filter import TrajectoryFilter
-from .precompute import gaussian_log_density, precompute, symmetrized
+from .kalman import covariance_step
+from .precompute import gaussian_log_density, precompute
 from .sensors import DTYPE, LinearSensor, MotionNoise, Sensor, as_observations
 
 __all__ = [
@@ -247,16 +248,15 @@ class TrajectoryLikelihood(TorchDistribution):
         x = pre.Xbar[t] + delta if displaced is None else displaced(pre.Xbar[t], delta)
         h = torch.as_tensor(self.sensor.observe(x), dtype=DTYPE)
         H = torch.as_tensor(self.sensor.jacobian(x), dtype=DTYPE)
-        HP = H @ P
-        L = torch.linalg.cholesky(symmetrized(HP @ H.transpose(-1, -2) + pre.R))
+        predict = t + 1 < self.frames
+        step = covariance_step(P, H, pre.R, pre.F[t] if predict else None, pre.Q[t] if predict else None,
+                               y_t is not None)
         if y_t is not None:
-            W = torch.linalg.solve_triangular(L, HP, upper=False)                 # L⁻¹ H P
-            z = torch.linalg.solve_triangular(L, (y_t - h)[..., None], upper=False)
-            delta = delta + (W.transpose(-1, -2) @ z)[..., 0]                     # + P Hᵀ S⁻¹ e
-            P = P - W.transpose(-1, -2) @ W
-        if t + 1 < self.frames:
+            z = torch.linalg.solve_triangular(step.L, (y_t - h)[..., None], upper=False)
+            delta = delta + (step.W.transpose(-1, -2) @ z)[..., 0]                # + P Hᵀ S⁻¹ e
+        L, P = step.L, step.P_next if predict else step.P_filtered
+        if predict:
             delta = (pre.F[t] @ delta[..., None])[..., 0]
-            P = symmetrized(pre.F[t] @ P @ pre.F[t].transpose(-1, -2) + pre.Q[t])
         return h, L, delta, P
 
     def _ekf_pass(self, y: torch.Tensor, seen: torch.Tensor):

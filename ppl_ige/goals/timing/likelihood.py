@@ -23,6 +23,7 @@ import numpy as np
 import torch
 
 from ppl_ige.distributions import as_observations
+from ppl_ige.distributions.kalman import covariance_step
 
 __all__ = ["TimedScores", "timed_scores"]
 
@@ -67,30 +68,25 @@ def _gauss(z, logdet, m):
 def kalman_step(delta, P, ybar, H, F, Q, R, y, seen):
     """One frame of the linearized filter, batched over any leading dimensions.
 
-    With ``S = H P Hᵀ + R = L Lᵀ`` and ``W = L⁻¹ H P``: the predictive mean ``ŷ = ȳ + H δ̂``,
-    the frame's log-likelihood ``log N(y; ŷ, S)`` (0 where not ``seen``), the update
-    ``δ̂ += Wᵀ L⁻¹ (y - ŷ)``, ``P -= Wᵀ W`` (where seen), and the prediction ``δ̂ ← F δ̂``,
-    ``P ← F P Fᵀ + Q``.
+    The covariances by :func:`~ppl_ige.distributions.kalman.covariance_step` (``S = H P Hᵀ + R =
+    L Lᵀ``, ``W = L⁻¹ H P``); along the data: the predictive mean ``ŷ = ȳ + H δ̂``, the frame's
+    log-likelihood ``log N(y; ŷ, S)`` (0 where not ``seen``), the update ``δ̂ += Wᵀ L⁻¹ (y - ŷ)``
+    (where seen) and the prediction ``δ̂ ← F δ̂``.
 
     :param delta: (..., ndx) ``δ̂_{t|t-1}``; ``P``: (..., ndx, ndx) its covariance.
     :param ybar: (..., m); ``H``: (..., m, ndx); ``F``, ``Q``: (..., ndx, ndx); ``R``: (m, m).
     :param y: (..., m) the frame (finite where seen); ``seen``: bool, broadcastable to (...).
     :returns: ``(ŷ, L, log-likelihood, δ̂_{t+1|t}, P_{t+1|t})``.
     """
-    HP = H @ P
-    S = HP @ H.swapaxes(-1, -2) + R
-    L = np.linalg.cholesky(0.5 * (S + S.swapaxes(-1, -2)))
+    step = covariance_step(P, H, R, F, Q, seen)
+    L = step.L
     mean = ybar + (H @ delta[..., None])[..., 0]
-    Linv = np.linalg.inv(L)
-    z = (Linv @ (y - mean)[..., None])[..., 0]
+    z = (step.Linv @ (y - mean)[..., None])[..., 0]
     seen = np.asarray(seen)
     ll = np.where(seen, _gauss(z, np.log(np.diagonal(L, axis1=-2, axis2=-1)).sum(-1), R.shape[0]), 0.0)
-    W = Linv @ HP
-    delta = delta + np.where(seen[..., None], (W.swapaxes(-1, -2) @ z[..., None])[..., 0], 0.0)
-    P = P - np.where(seen[..., None, None], W.swapaxes(-1, -2) @ W, 0.0)
+    delta = delta + np.where(seen[..., None], (step.W.swapaxes(-1, -2) @ z[..., None])[..., 0], 0.0)
     delta = (F @ delta[..., None])[..., 0]
-    P = F @ P @ F.swapaxes(-1, -2) + Q
-    return mean, L, ll, delta, 0.5 * (P + P.swapaxes(-1, -2))
+    return mean, L, ll, delta, step.P_next
 
 
 def _absolute(onsets, n, rest, plan):

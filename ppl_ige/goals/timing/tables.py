@@ -27,6 +27,7 @@ import numpy as np
 import torch
 from scipy.linalg import solve_discrete_are
 
+from ppl_ige.distributions.kalman import covariance_step, symmetrized
 from ppl_ige.distributions.sensors import diagonal_covariance
 
 __all__ = ["TimedTables", "stationary_covariance"]
@@ -41,15 +42,12 @@ def stationary_covariance(F, Q, H, R, tol: float = 1e-12, max_iterations: int = 
     try:
         P = solve_discrete_are(F.T, H.T, Q, R)
         if np.all(np.isfinite(P)):
-            return 0.5 * (P + P.T)
+            return symmetrized(P)
     except (np.linalg.LinAlgError, ValueError):
         pass
     P = Q.copy()
     for _ in range(max_iterations):
-        S = H @ P @ H.T + R
-        Pu = P - P @ H.T @ np.linalg.solve(S, H @ P)
-        P_new = F @ Pu @ F.T + Q
-        P_new = 0.5 * (P_new + P_new.T)
+        P_new = covariance_step(P, H, R, F, Q).P_next
         if np.abs(P_new - P).max() <= tol * max(np.abs(P_new).max(), 1e-300):
             return P_new
         P = P_new
@@ -101,8 +99,7 @@ class StepSource:
             self.P0 = diagonal_covariance(noise.initial_std, self.ndx, "MotionNoise initial_std").numpy()
 
     def _q(self, B):
-        Q = B @ self.Su @ B.swapaxes(-1, -2) + self.Sx
-        return 0.5 * (Q + Q.swapaxes(-1, -2))
+        return symmetrized(B @ self.Su @ B.swapaxes(-1, -2) + self.Sx)
 
     def step(self, j: int, s: int):
         """``(ȳ, H, F, Q)`` of every goal at plan step s of duration index j."""
@@ -152,17 +149,13 @@ class TimedTables:
 
     @staticmethod
     def _fused(P, H, F, Q, R):
-        """One step of the covariance recursion: the fused matrices (transposed), ``L`` and ``P_{s+1|s}``."""
-        HP = H @ P
-        S = HP @ H.swapaxes(-1, -2) + R
-        L = np.linalg.cholesky(0.5 * (S + S.swapaxes(-1, -2)))
-        Linv = np.linalg.inv(L)
-        W = Linv @ HP  # L⁻¹ H P
-        G = W.swapaxes(-1, -2) @ Linv  # P Hᵀ S⁻¹
+        """One step of the covariance recursion (:func:`~ppl_ige.distributions.kalman.covariance_step`,
+        batched over the leading axes): the fused matrices (transposed), ``L`` and ``P_{s+1|s}``."""
+        step = covariance_step(P, H, R, F, Q)
+        Linv, G = step.Linv, step.gain  # G = P Hᵀ S⁻¹
         I = np.eye(P.shape[-1])
         FG = F @ G
         top = np.concatenate([-(Linv @ H), Linv], axis=-1)  # z
         bottom = np.concatenate([F @ (I - G @ H), FG], axis=-1)  # δ̂ next
         Mt = np.concatenate([top, bottom], axis=-2).swapaxes(-1, -2)
-        Pn = F @ (P - W.swapaxes(-1, -2) @ W) @ F.swapaxes(-1, -2) + Q
-        return Mt, L, 0.5 * (Pn + Pn.swapaxes(-1, -2))
+        return Mt, step.L, step.P_next
