@@ -62,4 +62,4 @@ def lesion(model: str, experiment: int) -> AbstractContextManager:
     if model == "btom":
         return nullcontext()
     primitive, implementation = _REPLACEMENTS[experiment, model]
-    return ige.handlers.replace(primitive, implementation)
+    return ige.handlers.replace(type=primitive, implementation=implementation)

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from pyro.poutine.messenger import Messenger
 
+from ..primitive_table import check_types
+from .factory import make_handler
 from .fingerprint import fingerprint
 
 DEFAULT_TYPES = ("plan", "ekf_precomputation")
@@ -69,7 +71,7 @@ class CacheMessenger(Messenger):
 
     def __init__(self, types=DEFAULT_TYPES, store: dict | None = None):
         super().__init__()
-        self.types = tuple(types)
+        self.types = check_types("cache", types)
         self.store = {} if store is None else store
         self.counts = {t: {"hits": 0, "misses": 0} for t in self.types}
 
@@ -88,8 +90,11 @@ class CacheMessenger(Messenger):
             msg["fn"] = Memoized(self, msg["type"], msg["fn"])
 
 
+@make_handler(CacheMessenger)
 def cache(fn=None, types=DEFAULT_TYPES, store=None):
-    """Memoize primitive calls; see :class:`CacheMessenger`. Usable as a context manager
-    (``with cache():``) or around a model (``cache(model)``)."""
-    msngr = CacheMessenger(types=types, store=store)
-    return msngr(fn) if fn is not None else msngr
+    """Memoize primitive calls (:class:`CacheMessenger`): ``cache(model, ...)`` or ``with cache(...):``.
+
+    :param fn: the model, or None: the Messenger, a context manager.
+    :param types: the primitive types to memoize (rows of :mod:`ppl_ige.primitive_table`).
+    :param store: the dict to read and write (default: a new one).
+    """

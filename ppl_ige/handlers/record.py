@@ -4,7 +4,8 @@ from __future__ import annotations
 
 from pyro.poutine.messenger import Messenger
 
-from ..primitives import PRIMITIVE_TYPES
+from ..primitive_table import PRIMITIVE_TYPES, check_types
+from .factory import deprecated_call, make_handler
 
 
 class RecordMessenger(Messenger):
@@ -16,12 +17,12 @@ class RecordMessenger(Messenger):
             enumerate(reaching, scene, frames)
         plans = rec.values("plan")
 
-    :param types: message types to keep (default: all engine primitives).
+    :param types: message types to keep (default: every row of :mod:`ppl_ige.primitive_table`).
     """
 
     def __init__(self, types=PRIMITIVE_TYPES):
         super().__init__()
-        self.types = tuple(types)
+        self.types = check_types("record", types)
         self.entries: list[dict] = []
 
     def _postprocess_message(self, msg):
@@ -36,7 +37,26 @@ class RecordMessenger(Messenger):
         return [e["value"] for e in self.entries if type is None or e["type"] == type]
 
 
-def record(types=PRIMITIVE_TYPES, model=None):
-    """Keep the results of primitive calls; see :class:`RecordMessenger`."""
-    msngr = RecordMessenger(types=types)
-    return msngr(model) if model is not None else msngr
+def _old_order(fn, args, kwargs):
+    """``record(types, model=None)`` (before 0.2): ``(model, options)`` with a warning, else None."""
+    if fn is not None and not callable(fn):
+        types, model = fn, (args[0] if args else kwargs.pop("model", None))
+    elif "model" in kwargs:
+        types, model = kwargs.pop("types", PRIMITIVE_TYPES), kwargs.pop("model")
+    else:
+        return None
+    deprecated_call("record", "record(model, types=...) (the model first, as Pyro's handlers take it; "
+                              "without a model: record(types=...))")
+    return model, dict(types=types, **kwargs)
+
+
+@make_handler(RecordMessenger, legacy=_old_order)
+def record(fn=None, types=PRIMITIVE_TYPES):
+    """Keep the results of primitive calls (:class:`RecordMessenger`): ``record(model, types=...)``
+    or ``with record(types=...):``.
+
+    The old order ``record(types, model=None)`` works for one release and warns.
+
+    :param fn: the model, or None: the Messenger, a context manager.
+    :param types: the primitive types to keep (default: all).
+    """

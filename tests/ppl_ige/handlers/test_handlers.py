@@ -1,5 +1,7 @@
 """The engine's handlers (cache, replace, record) under Pyro enumeration."""
 
+import warnings
+
 import pyro
 import pyro.distributions as dist
 import pytest
@@ -73,7 +75,7 @@ def test_cache_key_separates_implementations():
     store = {}
     with ige.handlers.cache(store=store):
         enumerate_posterior(model, body, YS)
-        with ige.handlers.replace("plan", lambda b, task: torch.zeros(task.shape + (4,))):
+        with ige.handlers.replace(type="plan", implementation=lambda b, task: torch.zeros(task.shape + (4,))):
             lesioned = enumerate_posterior(model, body, YS)
     assert len(store) == 2
     assert torch.allclose(lesioned.probs("goal"), torch.ones(3) / 3)
@@ -87,7 +89,7 @@ def test_cache_and_replace_compose_in_either_order(cache_outside):
     full = enumerate_posterior(model, body, YS).probs("goal")
     store = {}
     c = ige.handlers.cache(store=store)
-    lesion = ige.handlers.replace("plan", zeros)
+    lesion = ige.handlers.replace(type="plan", implementation=zeros)
     outer, inner = (c, lesion) if cache_outside else (lesion, c)
     with ige.handlers.cache(store=store):
         enumerate_posterior(model, body, YS)
@@ -115,7 +117,7 @@ def test_nested_caches_share_keys_and_plan_once():
 def test_replace_swaps_the_implementation_under_enumeration():
     body = PointBody(LinePlanner())
     flipped = lambda b, task: -MEANS[task].unsqueeze(-1) * torch.arange(1, 5) / 4
-    with ige.handlers.replace("plan", flipped):
+    with ige.handlers.replace(type="plan", implementation=flipped):
         post = enumerate_posterior(model, body, -YS)
     assert torch.allclose(post.probs("goal"), enumerate_posterior(model, body, YS).probs("goal"))
 
@@ -131,9 +133,59 @@ def test_record_keeps_plans_with_the_enumerated_batch_shape():
 
 def test_replace_rejects_unknown_types_and_non_callables():
     with pytest.raises(ValueError, match="unknown primitive"):
-        ige.handlers.replace("teleport", lambda: None)
+        ige.handlers.replace(type="teleport", implementation=lambda: None)
     with pytest.raises(TypeError, match="callable"):
-        ige.handlers.replace("plan", 3)
+        ige.handlers.replace(type="plan", implementation=3)
+    with pytest.raises(ValueError, match="unknown primitive"):
+        ige.handlers.cache(types=("plan", "teleport"))
+    with pytest.raises(ValueError, match="unknown primitive"):
+        ige.handlers.record(types=("sample",))
+    with pytest.raises(TypeError, match="model must be callable"):
+        ige.handlers.cache(3)
+
+
+def test_every_handler_reads_the_one_primitive_table():
+    """Each handler accepts every effectful primitive of the table (the EKF's precomputation
+    too), and each effectful function's type is a row of it."""
+    from ppl_ige.distributions.precompute import ekf_precomputation
+    from ppl_ige.primitive_table import AGENT_PRIMITIVES, PRIMITIVE_TYPES
+
+    assert "ekf_precomputation" in PRIMITIVE_TYPES
+    for t in PRIMITIVE_TYPES:
+        assert ige.handlers.replace(type=t, implementation=lambda *a: None).type == t
+        assert ige.handlers.cache(types=(t,)).types == (t,)
+    assert ige.handlers.record().types == PRIMITIVE_TYPES
+    assert set(AGENT_PRIMITIVES) == set(ige.primitives.__all__) - {"PRIMITIVE_TYPES"}
+    with ige.handlers.replace(type="ekf_precomputation", implementation=lambda *a: "replaced"):
+        assert ekf_precomputation(*range(7)) == "replaced"
+    with ige.handlers.record(types=("plan",)) as rec:
+        ige.plan(PointBody(LinePlanner()), torch.tensor(0))
+    assert [e["type"] for e in rec.entries] == ["plan"]
+
+
+def test_handlers_take_the_model_first_and_old_orders_warn():
+    body = PointBody(LinePlanner())
+    zeros = lambda b, task: torch.zeros(task.shape + (4,))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # the new forms do not warn
+        lesioned = ige.handlers.replace(model, type="plan", implementation=zeros)
+        ige.handlers.record(types=("plan",)), ige.handlers.record(model), ige.handlers.cache(types=("plan",))
+    expected = enumerate_posterior(lesioned, body, YS)
+    assert torch.allclose(expected.probs("goal"), torch.ones(3) / 3)
+    for old in (lambda: ige.handlers.replace("plan", zeros, model),
+                lambda: ige.handlers.replace("plan", zeros)(model),
+                lambda: ige.handlers.replace(type="plan", fn=zeros)(model)):
+        with pytest.warns(DeprecationWarning, match=r"replace\(model, type=\.\.\., implementation=\.\.\.\)"):
+            wrapped = old()
+        assert torch.allclose(enumerate_posterior(wrapped, body, YS).probs("goal"), expected.probs("goal"))
+    recorded = ige.handlers.record(model, types=("plan",))
+    enumerate_posterior(recorded, body, YS)
+    with pytest.warns(DeprecationWarning, match=r"record\(model, types=\.\.\.\)"):
+        rec = ige.handlers.record(("plan",))
+    with pytest.warns(DeprecationWarning, match="record"):
+        ige.handlers.record(("plan",), model)
+    assert rec.types == ("plan",)
+    assert ige.handlers.cache(model, store={}).__name__ == model.__name__
 
 
 def test_fingerprint_distinguishes_values_and_rejects_opaque_objects():
