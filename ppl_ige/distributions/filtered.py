@@ -15,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 import torch
 
+from ..linalg import symmetrized
 from .sensors import DTYPE, as_observations
 
 __all__ = ["filtered_states"]
@@ -47,8 +48,7 @@ def filtered_states(track, observed) -> tuple[torch.Tensor, torch.Tensor]:
         if t + 1 < k:
             delta = (F[t] @ delta[..., None])[..., 0]
     P = sched.P[:k]
-    P_filtered = P - sched.G[:k] @ pre.H[:k] @ P
-    P_filtered = 0.5 * (P_filtered + P_filtered.transpose(-1, -2))
+    P_filtered = symmetrized(P - sched.G[:k] @ pre.H[:k] @ P)
     deltas = torch.as_tensor(deltas, dtype=DTYPE)
     displaced = getattr(track.sensor, "displaced", None)
     Xbar = pre.Xbar[:k]

@@ -26,12 +26,9 @@ from typing import NamedTuple
 import numpy as np
 import torch
 
+from ..linalg import symmetrized
+
 __all__ = ["KalmanStep", "covariance_step", "symmetrized"]
-
-
-def symmetrized(A):
-    """``(A + Aᵀ) / 2`` over the last two axes (numpy array or torch tensor, any batch axes)."""
-    return 0.5 * (A + A.swapaxes(-1, -2)) if isinstance(A, np.ndarray) else 0.5 * (A + A.transpose(-1, -2))
 
 
 class KalmanStep(NamedTuple):

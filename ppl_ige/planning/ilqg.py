@@ -44,13 +44,12 @@ from __future__ import annotations
 
 import dataclasses
 import time
-import warnings
 from dataclasses import dataclass
 
 import numpy as np
 
 from .backward import backward_pass
-from .plan import Plan
+from .plan import Plan, warn_unfinished_goals
 
 __all__ = ["ILQG", "Plan", "backward_pass"]
 
@@ -208,7 +207,7 @@ class ILQG:
         timing["final"] = time.perf_counter() - t1
         timing["total"] = time.perf_counter() - t0
         if self.warn:
-            self._warn(N, conv, reached, far, err, tolerance)
+            warn_unfinished_goals(N, conv, reached, far, err, tolerance)
         r = lambda a: a.reshape(batch + a.shape[1:])
         return Plan(
             states=r(X),
@@ -254,35 +253,6 @@ class ILQG:
         if np.any(factors != 1):
             task = task.reinforced(factors)
         return task, err
-
-    def _warn(self, N, conv, reached, far, err, tolerance):
-        """RuntimeWarnings naming the goals out of reach, not reached, or not converged."""
-        cm = lambda a: [round(float(v) * 100, 2) for v in a[:8]]
-        gone = np.flatnonzero(far > 0)
-        if len(gone):
-            warnings.warn(
-                f"{len(gone)} of {N} goals are out of reach (flat indices {gone.tolist()[:8]}): "
-                f"{cm(far[gone])} cm beyond anything the site reaches within the joints' limits; "
-                f"their plans stop {cm(err[gone])} cm short",
-                RuntimeWarning,
-                stacklevel=3,
-            )
-        short = np.flatnonzero(~reached & (far == 0))
-        if len(short):
-            warnings.warn(
-                f"iLQG did not reach {len(short)} of {N} goals within {tolerance * 100:g} cm "
-                f"(flat indices {short.tolist()[:8]}): final errors {cm(err[short])} cm",
-                RuntimeWarning,
-                stacklevel=3,
-            )
-        slow = np.flatnonzero(~conv & reached)
-        if len(slow):
-            warnings.warn(
-                f"iLQG did not converge for {len(slow)} of {N} goals (flat indices {slow.tolist()[:8]}); "
-                f"final errors {cm(err[slow])} cm",
-                RuntimeWarning,
-                stacklevel=3,
-            )
 
     @staticmethod
     def _hold_controls(body, x0, T):
@@ -345,36 +315,8 @@ class ILQG:
             t2 = time.perf_counter()
             timing["derivatives"] += t1 - tc
             timing["cost_derivatives"] += t2 - t1
-            # backward pass; goals whose Q_uu is not positive definite raise lambda and retry
-            k = np.zeros((len(a),) + U.shape[1:])
-            K = np.zeros((len(a),) + U.shape[1:] + (body.ndx,))
-            dV = np.zeros((len(a), 2))
-            todo = np.arange(len(a))
-            box = self._step_bounds(body, U[a])
-            while len(todo):
-                kk, KK, dd, ok = backward_pass(
-                    A[todo],
-                    B[todo],
-                    lx[todo],
-                    lu[todo],
-                    lxx[todo],
-                    luu[todo],
-                    lux[todo],
-                    lam[a[todo]],
-                    self.regularization,
-                    check,
-                    None if box is None else (box[0][todo], box[1][todo]),
-                )
-                k[todo], K[todo], dV[todo] = kk, KK, dd
-                bad = todo[~ok]
-                if len(bad):
-                    g = a[bad]
-                    dlam[g] = np.maximum(dlam[g] * f, f)
-                    lam[g] = np.maximum(lam[g] * dlam[g], self.lambda_min)
-                    over = lam[g] > self.lambda_max
-                    active[g[over]] = False
-                    bad = bad[~over]
-                todo = bad
+            k, K, dV = self._backward(A, B, (lx, lu, lxx, luu, lux), a, lam, dlam, active, check,
+                                      self._step_bounds(body, U[a]))
             timing["backward"] += time.perf_counter() - t2
             live = active[a]
             # gradient-norm stop
@@ -409,6 +351,30 @@ class ILQG:
             lam[gr] = np.maximum(lam[gr] * dlam[gr], self.lambda_min)
             active[gr[lam[gr] > self.lambda_max]] = False
         return X, U, J, iters, conv, lam
+
+    def _backward(self, A, B, derivs, a, lam, dlam, active, check, box):
+        """The backward pass of the goals ``a``; a goal whose ``Q_uu`` is not positive definite
+        raises its lambda and retries (given up above ``lambda_max``: ``active`` False). Updates
+        ``lam``, ``dlam``, ``active`` in place; returns ``k``, ``K``, ``dV``."""
+        f = self.lambda_factor
+        N, T, nx, nu = B.shape
+        k, K, dV = np.zeros((N, T, nu)), np.zeros((N, T, nu, nx)), np.zeros((N, 2))
+        todo = np.arange(N)
+        while len(todo):
+            bounds = None if box is None else (box[0][todo], box[1][todo])
+            kk, KK, dd, ok = backward_pass(A[todo], B[todo], *(d[todo] for d in derivs), lam[a[todo]],
+                                           self.regularization, check, bounds)
+            k[todo], K[todo], dV[todo] = kk, KK, dd
+            bad = todo[~ok]
+            if len(bad):
+                g = a[bad]
+                dlam[g] = np.maximum(dlam[g] * f, f)
+                lam[g] = np.maximum(lam[g] * dlam[g], self.lambda_min)
+                over = lam[g] > self.lambda_max
+                active[g[over]] = False
+                bad = bad[~over]
+            todo = bad
+        return k, K, dV
 
     def _line_search(self, body, task, x0, X, U, J, k, K, dV, idx, alphas):
         """Closed-loop forward passes, step sizes largest first, each batched over the goals

@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import dataclasses
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["Plan"]
+__all__ = ["Plan", "warn_unfinished_goals"]
 
 
 @dataclass
@@ -78,3 +79,35 @@ class Plan:
         key = ("Plan", self.dt) + tuple(np.ascontiguousarray(getattr(self, k)) for k in self._ARRAYS)
         optional = (getattr(self, k) for k in self._OPTIONAL)
         return key + tuple(np.ascontiguousarray(a) for a in optional if a is not None)
+
+
+def warn_unfinished_goals(N, conv, reached, far, err, tolerance):
+    """RuntimeWarnings naming the goals of a batch of N that are out of reach, not reached, or not
+    converged (``conv``, ``reached`` (N,) bool; ``far``, ``err`` (N,) metres; ``tolerance`` metres).
+    Their stack level points at the caller of the planner."""
+    cm = lambda a: [round(float(v) * 100, 2) for v in a[:8]]
+    gone = np.flatnonzero(far > 0)
+    if len(gone):
+        warnings.warn(
+            f"{len(gone)} of {N} goals are out of reach (flat indices {gone.tolist()[:8]}): "
+            f"{cm(far[gone])} cm beyond anything the site reaches within the joints' limits; "
+            f"their plans stop {cm(err[gone])} cm short",
+            RuntimeWarning,
+            stacklevel=3,
+        )
+    short = np.flatnonzero(~reached & (far == 0))
+    if len(short):
+        warnings.warn(
+            f"iLQG did not reach {len(short)} of {N} goals within {tolerance * 100:g} cm "
+            f"(flat indices {short.tolist()[:8]}): final errors {cm(err[short])} cm",
+            RuntimeWarning,
+            stacklevel=3,
+        )
+    slow = np.flatnonzero(~conv & reached)
+    if len(slow):
+        warnings.warn(
+            f"iLQG did not converge for {len(slow)} of {N} goals (flat indices {slow.tolist()[:8]}); "
+            f"final errors {cm(err[slow])} cm",
+            RuntimeWarning,
+            stacklevel=3,
+        )

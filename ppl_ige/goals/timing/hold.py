@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import solve_discrete_are
 
+from ppl_ige.linalg import symmetrized
 from ppl_ige.physics.scales import control_scales
 
 __all__ = ["Hold", "hold_linearizations"]
@@ -126,7 +127,7 @@ def _lqr_gain(A, B, Q, R, tol: float, max_iterations: int) -> tuple[np.ndarray, 
     for it in range(1, max_iterations + 1):
         K = -np.linalg.solve(R + B.T @ P @ B, B.T @ P @ A)
         P_new = Q + A.T @ P @ (A + B @ K)
-        P_new = 0.5 * (P_new + P_new.T)
+        P_new = symmetrized(P_new)
         change = np.abs(P_new - P).max() / max(np.abs(P_new).max(), 1e-300)
         P = P_new
         if change < tol:

@@ -1,13 +1,13 @@
-"""Two small array helpers shared by the learned-local-models modules."""
+"""The array helpers shared by the learned-local-models modules (the symmetric part is the engine's
+one :func:`ppl_ige.linalg.symmetrized`)."""
 
 from __future__ import annotations
 
 import numpy as np
 
+from ...linalg import symmetrized
 
-def symmetrize(a: np.ndarray) -> np.ndarray:
-    """``(a + a') / 2`` over the last two axes of ``a`` (..., n, n)."""
-    return 0.5 * (a + np.swapaxes(a, -1, -2))
+__all__ = ["check_finite", "symmetrized"]
 
 
 def check_finite(name: str, a) -> np.ndarray:

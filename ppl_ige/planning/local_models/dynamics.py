@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._linalg import check_finite, symmetrize
+from ._linalg import check_finite, symmetrized
 from .mixture import GaussianMixture
 
 __all__ = ["LinearGaussianDynamics", "niw_posterior", "fit_dynamics"]
@@ -76,7 +76,7 @@ def niw_posterior(points, prior_mean, prior_cov, strength: float = 1.0):
     dm = xbar - prior_mean
     mu = (N * xbar + m * prior_mean) / (N + m)
     sigma = (scatter + m * prior_cov + (N * m / (N + m)) * np.outer(dm, dm)) / (N + n0)
-    return mu, symmetrize(sigma)
+    return mu, symmetrized(sigma)
 
 
 def fit_dynamics(
@@ -136,7 +136,7 @@ def fit_dynamics(
         Ft = np.linalg.solve(Szz, Szy).T
         F[t] = Ft
         f[t] = mu[nz:] - Ft @ mu[:nz]
-        S[t] = symmetrize(Syy - Ft @ Szy)
+        S[t] = symmetrized(Syy - Ft @ Szy)
     x0 = X[:, 0]
     x0_cov = np.cov(x0.T, bias=True).reshape(nx, nx) if N > 1 else np.zeros((nx, nx))
-    return LinearGaussianDynamics(F, f, S, x0.mean(0), symmetrize(x0_cov) + x0_regularization * np.eye(nx))
+    return LinearGaussianDynamics(F, f, S, x0.mean(0), symmetrized(x0_cov) + x0_regularization * np.eye(nx))

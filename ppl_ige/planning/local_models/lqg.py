@@ -19,7 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._linalg import symmetrize
+from ..backward import augmented_costs, augmented_dynamics, riccati_sweep
+from ._linalg import symmetrized
 from .dynamics import LinearGaussianDynamics
 
 __all__ = [
@@ -98,7 +99,7 @@ def trajectory_distribution(dyn: LinearGaussianDynamics, ctrl: LinearGaussianCon
         sigma[t, nx:, :nx] = SxK.T
         sigma[t, nx:, nx:] = K @ SxK + ctrl.cov[t]
         mx = dyn.F[t] @ mu[t] + dyn.f[t]
-        Sx = symmetrize(dyn.F[t] @ sigma[t] @ dyn.F[t].T + dyn.S[t])
+        Sx = symmetrized(dyn.F[t] @ sigma[t] @ dyn.F[t].T + dyn.S[t])
     return mu, sigma
 
 
@@ -156,8 +157,9 @@ def lqg_backward(
 ) -> LinearGaussianController:
     """The maximum-entropy LQG controller for the cost ``l_t / η - log p_old(u_t | x_t)``.
 
-    Backward Riccati recursion in absolute coordinates (``z = [x; u]``, dynamics
-    ``x' = F z + f``): ``Q_zz = C_t/η + M'P̄M + F'V_xx F``, ``q_z = c_t/η - M'P̄k̄ + F'(V_xx f + v_x)``
+    The engine's Riccati recursion (:func:`~ppl_ige.planning.backward.riccati_sweep`) in absolute
+    coordinates (``z = [x; u]``, dynamics ``x' = F z + f``, the affine term in the augmented
+    dynamics): ``Q_zz = C_t/η + M'P̄M + F'V_xx F``, ``q_z = c_t/η - M'P̄k̄ + F'(V_xx f + v_x)``
     with ``M = [-K̄, I]``; the new controller is ``K = -Q_uu^-1 Q_ux``, ``k = -Q_uu^-1 q_u``,
     ``cov = Q_uu^-1`` (Levine & Abbeel 2014, Eq. 2-3).
 
@@ -168,34 +170,20 @@ def lqg_backward(
     :raises NotPositiveDefinite: if some ``Q_uu`` is not positive definite.
     """
     T, nx, nu = dyn.horizon, dyn.nx, dyn.nu
-    nz = nx + nu
     Pold = np.linalg.inv(old.cov)
-    K = np.empty((T, nu, nx))
-    k = np.empty((T, nu))
-    cov = np.empty((T, nu, nu))
-    Vxx = C[T, :nx, :nx] / eta
-    vx = c[T, :nx] / eta
-    M = np.zeros((nu, nz))
-    M[:, nx:] = np.eye(nu)
-    for t in range(T - 1, -1, -1):
-        M[:, :nx] = -old.K[t]
-        MP = M.T @ Pold[t]
-        Ft = dyn.F[t]
-        FV = Ft.T @ Vxx
-        Qzz = symmetrize(C[t] / eta + MP @ M + FV @ Ft)
-        qz = c[t] / eta - MP @ old.k[t] + FV @ dyn.f[t] + Ft.T @ vx
-        Quu, Qux, qu = Qzz[nx:, nx:], Qzz[nx:, :nx], qz[nx:]
-        try:
-            L = np.linalg.cholesky(Quu)
-        except np.linalg.LinAlgError as e:
-            raise NotPositiveDefinite(f"Q_uu not positive definite at t={t}, eta={eta:.3g}") from e
-        Linv = np.linalg.solve(L, np.eye(nu))
-        Quu_inv = Linv.T @ Linv
-        K[t] = -Quu_inv @ Qux
-        k[t] = -Quu_inv @ qu
-        cov[t] = symmetrize(Quu_inv)
-        Vxx = symmetrize(Qzz[:nx, :nx] + Qux.T @ K[t])
-        vx = qz[:nx] + Qux.T @ k[t]
+    M = np.zeros((T, nu, nx + nu))
+    M[:, :, :nx], M[:, :, nx:] = -old.K, np.eye(nu)
+    MP = np.swapaxes(M, -1, -2) @ Pold
+    Czz = symmetrized(C[:T] / eta + MP @ M)                                   # l_t/η - log p_old: quadratic
+    cz = c[:T] / eta - (MP @ old.k[..., None])[..., 0]                          # and linear terms
+    lH = augmented_costs(Czz[:, :nx, :nx], Czz[:, nx:, :nx], Czz[:, nx:, nx:], cz[:, :nx], cz[:, nx:])
+    V = augmented_costs(C[T, :nx, :nx] / eta, None, None, c[T, :nx] / eta, None)
+    F = augmented_dynamics(dyn.F[:, :, :nx], dyn.F[:, :, nx:], dyn.f)
+    Kk, Qu_uu, ok = riccati_sweep(F[None], lH[None], V[None], check=True, stop=True)
+    if not ok[0]:
+        raise NotPositiveDefinite(f"Q_uu not positive definite at eta={eta:.3g}")
+    K, k = Kk[0, ..., :nx], Kk[0, ..., nx]
+    cov = symmetrized(np.linalg.inv(Qu_uu[0, ..., 1:]))
     return LinearGaussianController(K, k, cov)
 
 

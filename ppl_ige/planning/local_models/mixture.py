@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.special import logsumexp
 
-from ._linalg import check_finite, symmetrize
+from ._linalg import check_finite, symmetrized
 
 __all__ = ["GaussianMixture", "fit_gaussian_mixture", "kmeans_pp"]
 
@@ -74,7 +74,7 @@ class GaussianMixture:
         mu = w @ self.means
         d = self.means - mu
         sigma = np.einsum("k,kij->ij", w, self.covariances) + np.einsum("k,ki,kj->ij", w, d, d)
-        return mu, symmetrize(sigma)
+        return mu, symmetrized(sigma)
 
 
 def kmeans_pp(z: np.ndarray, K: int, rng: np.random.Generator) -> np.ndarray:
@@ -137,7 +137,7 @@ def fit_gaussian_mixture(
     if init is not None and init.means.shape == (K, D):
         means = (init.means - centre) / scale
         covs = init.covariances / np.outer(scale, scale) + min_variance * eye
-        gmm = GaussianMixture(np.asarray(init.weights, float), means, symmetrize(covs))
+        gmm = GaussianMixture(np.asarray(init.weights, float), means, symmetrized(covs))
         resp = np.exp(gmm.log_responsibilities(zs))
     else:
         centres = kmeans_pp(zs, K, rng)
@@ -152,7 +152,7 @@ def fit_gaussian_mixture(
         means = (resp.T @ zs) / nk[:, None]
         second = (resp.T @ outer).reshape(K, D, D) / nk[:, None, None]
         covs = second - means[:, :, None] * means[:, None, :] + min_variance * eye
-        gmm = GaussianMixture(weights, means, symmetrize(covs))
+        gmm = GaussianMixture(weights, means, symmetrized(covs))
         logp = gmm.log_joint(zs)
         ll = logsumexp(logp, axis=1)
         resp = np.exp(logp - ll[:, None])
