@@ -169,11 +169,11 @@ def main() -> int:
         adroit_goal_tasks,
     )
     from ppl_ige.models.manipulation.goal_reading import goal_reading, ilqg_demonstrations
-    from ppl_ige.physics.adroit import AdroitBody
+    from ppl_ige.physics.adroit import build_adroit
     from ppl_ige.planning.local_models import LearnedLocalModels
 
     t_start = time.perf_counter()
-    pen = AdroitBody("pen", horizon=args.horizon)
+    pen = build_adroit("pen", horizon=args.horizon)
     starts = fresh_starts(pen, args.starts, seed=12345)
     levels = [float(v) for v in args.noise.split(",")]
     rows, readings = [], {}

@@ -29,6 +29,7 @@ from ppl_ige.distributions import TrajectoryLikelihood
 from ppl_ige.goals.atlas_filter import AtlasTables, ContinuousGoalSMC, atlas_log_likelihoods
 from ppl_ige.models.reaching.continuous import PlanBank, synthetic_reach_to, table_rectangle
 from ppl_ige.models.reaching.scene import ReachingScene
+from ppl_ige.planning import planner_for
 from ppl_ige.planning.plan_atlas import PlanAtlas
 from ppl_ige.planning.tasks import ReachTask
 from ppl_ige.threads import torch_threads
@@ -77,7 +78,7 @@ def main():
 
         rng = np.random.default_rng(7)
         xy = rng.uniform(lo, hi, (args.points, 2))
-        full = scene.body.default_planner(scene.body, ReachTask("hand", atlas.points(xy)))
+        full = planner_for(scene.body)(scene.body, ReachTask("hand", atlas.points(xy)))
         interp = atlas.plan(xy)
         hand = lambda X: scene.body.site_positions(X.reshape(-1, scene.body.nx), "hand")[:, 0].reshape(  # noqa: E731
             len(xy), -1, 3

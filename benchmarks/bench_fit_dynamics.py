@@ -30,13 +30,13 @@ def best_seconds(fn, repeats: int = 5) -> float:
 
 def main() -> int:
     from ppl_ige.models.manipulation.adroit_pen import LEARNER_OPTIONS, pen_task
-    from ppl_ige.physics.adroit import AdroitBody
+    from ppl_ige.physics.adroit import build_adroit
     from ppl_ige.planning.local_models import LearnedLocalModels, rollouts
     from ppl_ige.planning.local_models.dynamics import fit_dynamics, niw_posterior
     from ppl_ige.planning.local_models.mixture import fit_gaussian_mixture
 
     warnings.simplefilter("ignore")
-    pen = AdroitBody("pen", horizon=30)
+    pen = build_adroit("pen", horizon=30)
     task = pen_task(pen, "yaw+", horizon=30)
     plan = LearnedLocalModels(iterations=4, samples=5, seed=0, **LEARNER_OPTIONS)(pen, task)
     X, U = rollouts(pen, pen.start, plan.controller, 20, np.random.default_rng(0))

@@ -102,7 +102,7 @@ def main(argv=None):
     from ppl_ige.models import manipulation as M
     from ppl_ige.planning.local_models import LearnedLocalModels
 
-    body = M.ManipulationBody()
+    body = M.build_hand()
     results, split = {}, []
     print(
         f"{args.samples} rollouts x {args.iterations + 1} batches = "

@@ -13,14 +13,17 @@ agent joins the engine by providing the method named below:
 =================  =================================================  ===========================
 primitive          default implementation                             returns
 =================  =================================================  ===========================
-``plan``           ``(planner or body.default_planner)(body, task)``  a plan (e.g. ``ilqg.Plan``)
+``plan``           ``(planner or planner_for(body))(body, task)``     a plan (e.g. ``ilqg.Plan``)
 ``simulate``       ``body.simulate(plan, **options)``                 states, shape (..., T+1, nx)
 ``act``            ``agent.policy(belief, state, world)``             a distribution over actions
 ``perceive``       ``agent.percept_distribution(state, world)``       a distribution over percepts
 ``update_belief``  ``agent.belief_transition(belief, state, world)``  a distribution over beliefs
 =================  =================================================  ===========================
 
-The objects' side of each row is a ``typing.Protocol`` in :mod:`ppl_ige.protocols`.
+The objects' side of each row is a ``typing.Protocol`` in :mod:`ppl_ige.protocols` (the agent's is
+checked where it enters, once per type). Every effectful primitive, these five and the EKF's
+``ekf_precomputation``, is a row of :mod:`ppl_ige.primitive_table`; ``PRIMITIVE_TYPES`` here is
+that table's, kept for the code that imports it from this module.
 
 Batching rule (docs/architecture.md): under parallel enumeration a latent carries extra dimensions on
 the left; every primitive broadcasts over leading batch dimensions of its tensor arguments
@@ -34,17 +37,19 @@ from __future__ import annotations
 
 from pyro.poutine.runtime import effectful
 
-__all__ = ["plan", "simulate", "act", "perceive", "update_belief", "PRIMITIVE_TYPES"]
+from .primitive_table import AGENT_PRIMITIVES, PRIMITIVE_TYPES
+from .protocols import Agent, require
+
+__all__ = [*AGENT_PRIMITIVES, "PRIMITIVE_TYPES"]
 
 
 def _plan(body, task, planner=None, **options):
-    """Plan ``task`` for ``body`` with ``planner`` (default: ``body.default_planner``)."""
+    """Plan ``task`` for ``body`` with ``planner`` (default: :func:`ppl_ige.planning.planner_for`,
+    the body's own ``default_planner`` or iLQG)."""
     if planner is None:
-        planner = getattr(body, "default_planner", None)
-        if planner is None:
-            raise TypeError(
-                f"plan: {type(body).__name__} has no default_planner; pass planner=... explicitly"
-            )
+        from .planning.default import planner_for
+
+        planner = planner_for(body)
     return planner(body, task, **options)
 
 
@@ -56,16 +61,19 @@ def _simulate(body, plan, **options):
 def _act(agent, belief, state, world, **options):
     """The distribution of the agent's observable action in ``state`` holding ``belief``, in
     ``world`` (which decides what an action looks like: a move into a wall looks like staying)."""
+    require(agent, Agent, "act")
     return agent.policy(belief, state, world, **options)
 
 
 def _perceive(agent, state, world, **options):
     """The distribution of what the agent perceives in ``state`` in ``world``."""
+    require(agent, Agent, "perceive")
     return agent.percept_distribution(state, world, **options)
 
 
 def _update_belief(agent, belief, state, world, **options):
     """The distribution of the agent's next belief, its unseen percept summed out."""
+    require(agent, Agent, "update_belief")
     return agent.belief_transition(belief, state, world, **options)
 
 
@@ -75,4 +83,3 @@ act = effectful(_act, type="act")
 perceive = effectful(_perceive, type="perceive")
 update_belief = effectful(_update_belief, type="update_belief")
 
-PRIMITIVE_TYPES = ("plan", "simulate", "act", "perceive", "update_belief")

@@ -2,6 +2,6 @@
 
 from ppl_ige.models.common.lazy import lazy_exports
 
-__all__ = ["DOORS", "DoorRoom", "door_task", "room_body"]
+__all__ = ["DOORS", "DoorRoom", "door_task", "build_room", "room_body"]  # room_body: deprecated alias
 
 __getattr__, __dir__ = lazy_exports(__name__, dict.fromkeys(__all__, ".model"))

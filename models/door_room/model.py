@@ -1,6 +1,6 @@
 """A point mass in a room with two doors, heading for one of them: a new model in a few lines.
 
-Tutorial 00 builds this model the way a user would: a body (:func:`ppl_ige.physics.room.room_body`,
+Tutorial 00 builds this model the way a user would: a body (:func:`ppl_ige.physics.room.build_room`,
 a puck on two slide joints pushed by two force motors, no gravity: the room seen from above,
 built with ``mujoco.MjSpec``), the engine's iLQG planner and EKF likelihood, and a scene that
 names the goals, their prior and the sensor. That scene is all the goal-inference program
@@ -18,11 +18,11 @@ import torch
 
 from ppl_ige.distributions import MotionNoise, Sensor
 from ppl_ige.goals import DiscreteGoals
-from ppl_ige.physics.room import room_body
+from ppl_ige.physics.room import build_room, room_body
 from ppl_ige.physics.world import Body
 from ppl_ige.planning.tasks import ReachTask
 
-__all__ = ["DOORS", "DoorRoom", "door_task", "room_body"]
+__all__ = ["DOORS", "DoorRoom", "door_task", "build_room", "room_body"]  # room_body: deprecated
 
 DOORS = np.array([[-1.0, 2.0, 0.0], [1.0, 2.0, 0.0]])
 """Where the two doors are (metres): in the far wall of a 4 m x 2 m room, left and right."""
@@ -42,7 +42,7 @@ def door_task(door) -> ReachTask:
 class DoorRoom(DiscreteGoals):
     """The goal-inference scene of the room: which door is the puck heading for?
 
-    :param body: the room (:func:`room_body`); a plan spans its whole horizon.
+    :param body: the room (:func:`~ppl_ige.physics.room.build_room`); a plan spans its whole horizon.
     :param noise: the sensor's std on each coordinate of the puck, metres.
     :param control_noise: the std of the noise on each motor's force, newtons (the walk's and
         the observer's filter's).

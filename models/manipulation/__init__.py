@@ -21,8 +21,10 @@ _ADROIT = (
 _READING = ("Demonstration", "ilqg_demonstrations", "GoalReading", "goal_reading")
 _ENGINE = {
     "AdroitBody": "ppl_ige.physics.adroit",
-    "HandScene": "ppl_ige.physics.hand",
+    "build_adroit": "ppl_ige.physics.adroit",
+    "HandDescription": "ppl_ige.physics.hand",
     "build_hand": "ppl_ige.physics.hand",
+    "hand_model": "ppl_ige.physics.hand",
     "ManipulationBody": "ppl_ige.physics.hand",
     "QuadraticTask": "ppl_ige.planning.tasks",
     "StackedPlan": "ppl_ige.planning.plans",
@@ -38,5 +40,6 @@ __getattr__, __dir__ = lazy_exports(
         **{name: ".adroit_pen" for name in _ADROIT},
         **{name: ".goal_reading" for name in _READING},
         **_ENGINE,
+        "HandScene": "ppl_ige.physics.hand",  # deprecated: HandDescription (it warns)
     },
 )

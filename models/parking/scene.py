@@ -31,7 +31,7 @@ from ppl_ige.distributions import MotionNoise, Sensor
 from ppl_ige.goals import DiscreteGoals
 from ppl_ige.models.common.scene_files import JsonScene, checked_frames
 from ppl_ige.models.parking.scene_schema import PARKING_SCENE_SCHEMA
-from ppl_ige.physics.car import CAR_SITES, CarDescription, car_body
+from ppl_ige.physics.car import CAR_SITES, CarDescription, build_car
 from ppl_ige.planning.ilqg import ILQG
 from ppl_ige.planning.tasks import ParkingCosts, ParkTask
 
@@ -170,8 +170,8 @@ class ParkingScene(DiscreteGoals, JsonScene):
     def body(self):
         """The MuJoCo car, starting at ``car_start`` (built once per scene)."""
         if "body" not in self._cache:
-            self._cache["body"] = car_body(self.car, start=self.start, horizon=self.horizon,
-                                           planner=ILQG(tol_fun=1e-3))
+            self._cache["body"] = build_car(self.car, start=self.start, horizon=self.horizon,
+                                            planner=ILQG(tol_fun=1e-3))
         return self._cache["body"]
 
     @property

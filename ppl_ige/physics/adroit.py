@@ -11,13 +11,16 @@ In the pen and relocate scenes every joint is a hinge or a slide (the object's s
 servos' joint-angle targets, one per actuated joint (the wrist's two, the fingers' and the
 thumb's), within their ``ctrlrange``.
 
-:func:`adroit_body` compiles a scene and lets it settle under the servos holding their rest
-targets, so a plan starts from rest; the body's ``u_rest`` are those targets.
+:func:`build_adroit` compiles a scene into an :class:`AdroitBody` and lets it settle under the
+servos holding their rest targets, so a plan starts from rest; the body's ``u_rest`` are those
+targets. The scene's MJCF file is its description (there is no dataclass to edit: the file is
+gymnasium-robotics').
 """
 
 from __future__ import annotations
 
 import importlib.util
+import warnings
 from pathlib import Path
 
 import mujoco
@@ -25,7 +28,7 @@ import numpy as np
 
 from .world import Body
 
-__all__ = ["ADROIT_SCENES", "adroit_mjcf", "adroit_body", "AdroitBody", "FINGERTIP_SITES"]
+__all__ = ["ADROIT_SCENES", "adroit_mjcf", "build_adroit", "AdroitBody", "FINGERTIP_SITES", "adroit_body"]
 
 ADROIT_SCENES = {
     "pen": "adroit_pen.xml",
@@ -63,8 +66,16 @@ def adroit_mjcf(scene: str = "pen") -> Path:
     return path
 
 
-class AdroitBody(Body):
-    """An ADROIT scene as a :class:`Body`, started at rest.
+def build_adroit(
+    scene: str = "pen",
+    *,
+    frame_skip: int = 5,
+    horizon: int = 50,
+    settle_steps: int = 200,
+    tracked_sites=None,
+    planner=None,
+) -> "AdroitBody":
+    """An ADROIT scene as an :class:`AdroitBody`, started at rest.
 
     :param scene: a name of :data:`ADROIT_SCENES`.
     :param frame_skip: ``mj_step`` calls (of the model's 2 ms) per control step; default 5, a
@@ -73,36 +84,60 @@ class AdroitBody(Body):
     :param settle_steps: ``mj_step`` calls with the servos at their rest targets before the start.
     :param tracked_sites: what an observer sees (default the fingertips and, where the scene has
         them, the object's ends).
+    :param planner: the planner the body names (default None: iLQG).
+    :raises ValueError: an unknown scene, or one with ball or free joints.
+    :raises ModuleNotFoundError: gymnasium-robotics is not installed.
+    """
+    args, kwargs = _settled_scene(scene, frame_skip, horizon, settle_steps, tracked_sites, planner)
+    return AdroitBody(*args, **kwargs)
+
+
+def _settled_scene(scene="pen", frame_skip=5, horizon=50, settle_steps=200, tracked_sites=None, planner=None):
+    """:func:`build_adroit`'s work: the compiled scene settled at rest, as :class:`AdroitBody`'s
+    arguments ``(model, tracked_sites), {scene, start, frame_skip, horizon, planner}``."""
+    model = mujoco.MjModel.from_xml_path(str(adroit_mjcf(scene)))
+    if model.nq != model.nv:
+        raise ValueError(
+            f"AdroitBody: the {scene} scene has ball or free joints (nq {model.nq} != nv "
+            f"{model.nv}); the learned local models need nq = nv"
+        )
+    d = mujoco.MjData(model)
+    d.ctrl[:] = AdroitBody.rest_targets(model)
+    for _ in range(int(settle_steps)):
+        mujoco.mj_step(model, d)
+    start = np.concatenate([d.qpos, np.zeros(model.nv)])
+    if tracked_sites is None:
+        names = {model.site(i).name for i in range(model.nsite)}
+        tracked_sites = FINGERTIP_SITES + tuple(s for s in ("object_top", "object_bottom") if s in names)
+    return (model, tracked_sites), dict(scene=scene, start=start, frame_skip=frame_skip, horizon=horizon,
+                                        planner=planner)
+
+
+class AdroitBody(Body):
+    """An ADROIT scene as a :class:`Body`: a MuJoCo body with the scene's name ``scene`` and the
+    servos' rest targets ``u_rest``. Built by :func:`build_adroit`.
+
+    ``AdroitBody(model, tracked_sites, *, scene, start, frame_skip=5, horizon=50, planner=None)``:
+    the compiled model of the scene ``scene`` and the :class:`Body` arguments.
+
+    The old call ``AdroitBody(scene="pen", frame_skip=5, horizon=50, settle_steps=200,
+    tracked_sites=None)`` (no model first) still builds the body, with a ``DeprecationWarning``:
+    use :func:`build_adroit`.
     """
 
-    def __init__(
-        self,
-        scene: str = "pen",
-        frame_skip: int = 5,
-        horizon: int = 50,
-        settle_steps: int = 200,
-        tracked_sites=None,
-    ):
-        model = mujoco.MjModel.from_xml_path(str(adroit_mjcf(scene)))
-        if model.nq != model.nv:
-            raise ValueError(
-                f"AdroitBody: the {scene} scene has ball or free joints (nq {model.nq} != nv "
-                f"{model.nv}); the learned local models need nq = nv"
-            )
-        u_rest = self.rest_targets(model)
-        d = mujoco.MjData(model)
-        d.ctrl[:] = u_rest
-        for _ in range(int(settle_steps)):
-            mujoco.mj_step(model, d)
-        start = np.concatenate([d.qpos, np.zeros(model.nv)])
-        if tracked_sites is None:
-            names = {model.site(i).name for i in range(model.nsite)}
-            tracked_sites = FINGERTIP_SITES + tuple(s for s in ("object_top", "object_bottom") if s in names)
-        super().__init__(
-            model, tracked_sites, start=start, frame_skip=frame_skip, horizon=horizon, name=f"adroit_{scene}"
-        )
+    def __init__(self, *args, **kwargs):
+        if not (args and isinstance(args[0], mujoco.MjModel)):
+            warnings.warn("AdroitBody(scene, ...) is deprecated: use "
+                          "ppl_ige.physics.build_adroit(scene, ...)", DeprecationWarning, stacklevel=2)
+            args, kwargs = _settled_scene(*args, **kwargs)
+        self._setup(*args, **kwargs)
+
+    def _setup(self, model: mujoco.MjModel, tracked_sites=(), *, scene: str, start, frame_skip: int = 5,
+               horizon: int = 50, planner=None):
+        super().__init__(model, tracked_sites, start=start, frame_skip=frame_skip, horizon=horizon,
+                         name=f"adroit_{scene}", planner=planner)
         self.scene = scene
-        self.u_rest = u_rest
+        self.u_rest = self.rest_targets(model)
 
     @staticmethod
     def rest_targets(model: mujoco.MjModel) -> np.ndarray:
@@ -126,5 +161,7 @@ class AdroitBody(Body):
 
 
 def adroit_body(scene: str = "pen", **options) -> AdroitBody:
-    """:class:`AdroitBody` of ``scene`` (a name of :data:`ADROIT_SCENES`)."""
-    return AdroitBody(scene, **options)
+    """Deprecated: :func:`build_adroit`."""
+    warnings.warn("ppl_ige.physics.adroit.adroit_body is deprecated: use ppl_ige.physics.build_adroit",
+                  DeprecationWarning, stacklevel=2)
+    return build_adroit(scene, **options)

@@ -163,19 +163,22 @@ def _capsule(body, length, radius, mass, rgba):
 
 
 def build_arm(
-    desc: ArmDescription | None = None,
+    description: ArmDescription | None = None,
     table_height: float | None = 0.75,
     targets=None,
     name: str = "left_arm",
 ) -> Body:
     """Build the arm (and, for pictures, a torso, a table and target markers) as a :class:`Body`.
 
-    ``table_height`` None leaves the table out; ``targets`` ``(K, 3)`` become marker
-    sites ``target_0 .. target_{K-1}`` (default: :func:`default_targets` when a table is
-    drawn). Nothing collides (contacts are disabled), so the markers never touch the
-    dynamics.
+    :param description: the arm (default :class:`ArmDescription`).
+    :param table_height: the table top's height (m); None leaves the table out.
+    :param targets: ``(K, 3)`` marker sites ``target_0 .. target_{K-1}`` (default:
+        :func:`default_targets` when a table is drawn). Nothing collides (contacts are
+        disabled), so the markers never touch the dynamics.
+    :param name: the body's label.
+    :returns: the body tracking ``("hand", "wrist", "elbow")``, horizon ``frames - 1``.
     """
-    desc = ArmDescription() if desc is None else desc
+    desc = ArmDescription() if description is None else description
     if targets is None and table_height is not None:
         targets = default_targets(table_height)
     targets = None if targets is None else np.asarray(targets, dtype=float)
@@ -187,7 +190,45 @@ def build_arm(
     spec.option.timestep = desc.timestep
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     spec.option.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
-    world = spec.worldbody
+    _add_scenery(spec.worldbody, desc, table_height, targets)
+    _add_links(spec.worldbody, desc)
+    for i, j in enumerate(JOINT_NAMES):
+        spec.add_actuator(
+            name=j,
+            target=j,
+            trntype=mujoco.mjtTrn.mjTRN_JOINT,
+            gear=[desc.gear[i], 0, 0, 0, 0, 0],
+            ctrllimited=mujoco.mjtLimited.mjLIMITED_TRUE,
+            ctrlrange=[-desc.ctrl_limit, desc.ctrl_limit],
+        )
+    sx, sy, sz = desc.shoulder
+    for cname, pos, xyaxes in (
+        ("side", [sx + 0.45, sy + 1.6, sz + 0.35], [-1, 0, 0, 0, -0.2, 1]),
+        ("front", [sx + 1.7, sy - 0.1, sz + 0.6], [0, 1, 0, -0.35, 0, 1]),
+    ):
+        cam = spec.worldbody.add_camera(name=cname, pos=pos)
+        cam.alt.type = mujoco.mjtOrientation.mjORIENTATION_XYAXES
+        cam.alt.xyaxes = xyaxes
+    model = spec.compile()
+    start = np.concatenate([desc.start_qpos, np.zeros(6)])
+    scene = {
+        "arm": desc.to_dict(),
+        "table_height": table_height,
+        "targets": None if targets is None else targets.tolist(),
+    }
+    return Body(
+        model,
+        ("hand", "wrist", "elbow"),
+        start=start,
+        frame_skip=desc.frame_skip,
+        horizon=desc.frames - 1,
+        name=name,
+        description=scene,
+    )
+
+
+def _add_scenery(world, desc: ArmDescription, table_height, targets) -> None:
+    """The light, floor, torso, head, table (unless ``table_height`` is None) and target markers."""
     sx, sy, sz = desc.shoulder
     world.add_light(name="top", pos=[sx + 0.4, sy, sz + 1.5], dir=[0, 0, -1], diffuse=[0.8, 0.8, 0.8])
     world.add_geom(
@@ -226,75 +267,48 @@ def build_arm(
     if targets is not None:
         for k, p in enumerate(targets):
             world.add_site(name=f"target_{k}", pos=p, size=[0.015, 0, 0], rgba=[0.9, 0.2, 0.2, 0.8])
-    limits = desc.joint_ranges
-    axes = {
-        "shoulder_flex": [0, -1, 0],
-        "shoulder_abd": [1, 0, 0],
-        "shoulder_rot": [0, 0, 1],
-        "elbow_flex": [0, -1, 0],
-        "wrist_flex": [0, -1, 0],
-        "wrist_dev": [1, 0, 0],
-    }
-    index = {n: i for i, n in enumerate(JOINT_NAMES)}
 
-    def joint(body, jname):
-        i = index[jname]
-        body.add_joint(
-            name=jname,
-            type=mujoco.mjtJoint.mjJNT_HINGE,
-            axis=axes[jname],
-            range=list(limits[i]),
-            limited=mujoco.mjtLimited.mjLIMITED_TRUE,
-            damping=desc.damping[i],
-            armature=desc.armature[i],
-            actgravcomp=desc.gravity_compensation,
-        )
 
+_JOINT_AXES = {
+    "shoulder_flex": [0, -1, 0],
+    "shoulder_abd": [1, 0, 0],
+    "shoulder_rot": [0, 0, 1],
+    "elbow_flex": [0, -1, 0],
+    "wrist_flex": [0, -1, 0],
+    "wrist_dev": [1, 0, 0],
+}
+
+
+def _add_joint(body, desc: ArmDescription, jname: str) -> None:
+    """Hinge ``jname`` of :data:`JOINT_NAMES` on ``body``, with its range, damping and armature."""
+    i = JOINT_NAMES.index(jname)
+    body.add_joint(
+        name=jname,
+        type=mujoco.mjtJoint.mjJNT_HINGE,
+        axis=_JOINT_AXES[jname],
+        range=list(desc.joint_ranges[i]),
+        limited=mujoco.mjtLimited.mjLIMITED_TRUE,
+        damping=desc.damping[i],
+        armature=desc.armature[i],
+        actgravcomp=desc.gravity_compensation,
+    )
+
+
+def _add_links(world, desc: ArmDescription) -> None:
+    """Upper arm, forearm and hand: bodies with their hinges, capsules and the tracked sites."""
     gc = 1.0 if desc.gravity_compensation else 0.0
-    upper = world.add_body(name="upper_arm", pos=[sx, sy, sz], gravcomp=gc)
+    upper = world.add_body(name="upper_arm", pos=list(desc.shoulder), gravcomp=gc)
     for j in JOINT_NAMES[:3]:
-        joint(upper, j)
+        _add_joint(upper, desc, j)
     _capsule(upper, desc.upper_arm_length, desc.upper_arm_radius, desc.upper_arm_mass, [0.9, 0.75, 0.65, 1])
     upper.add_site(name="shoulder", pos=[0, 0, 0], size=[0.01, 0, 0])
     fore = upper.add_body(name="forearm", pos=[0, 0, -desc.upper_arm_length], gravcomp=gc)
-    joint(fore, "elbow_flex")
+    _add_joint(fore, desc, "elbow_flex")
     _capsule(fore, desc.forearm_length, desc.forearm_radius, desc.forearm_mass, [0.9, 0.75, 0.65, 1])
     fore.add_site(name="elbow", pos=[0, 0, 0], size=[0.012, 0, 0], rgba=[0.2, 0.6, 0.9, 1])
     hand = fore.add_body(name="hand", pos=[0, 0, -desc.forearm_length], gravcomp=gc)
-    joint(hand, "wrist_flex")
-    joint(hand, "wrist_dev")
+    _add_joint(hand, desc, "wrist_flex")
+    _add_joint(hand, desc, "wrist_dev")
     _capsule(hand, desc.hand_length, desc.hand_radius, desc.hand_mass, [0.95, 0.8, 0.7, 1])
     hand.add_site(name="wrist", pos=[0, 0, 0], size=[0.012, 0, 0], rgba=[0.2, 0.6, 0.9, 1])
     hand.add_site(name="hand", pos=[0, 0, -desc.palm], size=[0.015, 0, 0], rgba=[0.1, 0.8, 0.2, 1])
-    for i, j in enumerate(JOINT_NAMES):
-        spec.add_actuator(
-            name=j,
-            target=j,
-            trntype=mujoco.mjtTrn.mjTRN_JOINT,
-            gear=[desc.gear[i], 0, 0, 0, 0, 0],
-            ctrllimited=mujoco.mjtLimited.mjLIMITED_TRUE,
-            ctrlrange=[-desc.ctrl_limit, desc.ctrl_limit],
-        )
-    for cname, pos, xyaxes in (
-        ("side", [sx + 0.45, sy + 1.6, sz + 0.35], [-1, 0, 0, 0, -0.2, 1]),
-        ("front", [sx + 1.7, sy - 0.1, sz + 0.6], [0, 1, 0, -0.35, 0, 1]),
-    ):
-        cam = world.add_camera(name=cname, pos=pos)
-        cam.alt.type = mujoco.mjtOrientation.mjORIENTATION_XYAXES
-        cam.alt.xyaxes = xyaxes
-    model = spec.compile()
-    start = np.concatenate([desc.start_qpos, np.zeros(6)])
-    description = {
-        "arm": desc.to_dict(),
-        "table_height": table_height,
-        "targets": None if targets is None else targets.tolist(),
-    }
-    return Body(
-        model,
-        ("hand", "wrist", "elbow"),
-        start=start,
-        frame_skip=desc.frame_skip,
-        horizon=desc.frames - 1,
-        name=name,
-        description=description,
-    )

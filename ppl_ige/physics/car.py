@@ -30,14 +30,16 @@ of the front bumper).
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import asdict, dataclass, fields
 
 import mujoco
 import numpy as np
 
 from ..descriptions import check_known_keys
+from .world import Body
 
-__all__ = ["CarDescription", "build_car", "car_body", "CAR_CONTROLS", "CAR_SITES"]
+__all__ = ["CarDescription", "build_car", "car_spec", "car_body", "CAR_CONTROLS", "CAR_SITES"]
 
 CAR_CONTROLS = ("speed", "steer", "rear_tire", "front_tire")
 CAR_SITES = ("centre", "front")
@@ -99,8 +101,9 @@ def _site_actuator(spec, name, site, gear):
     return a
 
 
-def build_car(car: CarDescription = CarDescription(), ground_size: float = 40.0) -> mujoco.MjSpec:
-    """The car (and a ground plane) as an ``MjSpec``; ``.compile()`` gives the ``MjModel``."""
+def car_spec(car: CarDescription = CarDescription(), ground_size: float = 40.0) -> mujoco.MjSpec:
+    """The car (and a ground plane of half-size ``ground_size`` m) as an ``MjSpec``, to edit
+    before compiling; :func:`build_car` compiles it into the body."""
     spec = mujoco.MjSpec()
     spec.modelname = "car"
     spec.compiler.degree = False
@@ -158,19 +161,37 @@ def build_car(car: CarDescription = CarDescription(), ground_size: float = 40.0)
     return spec
 
 
-def car_body(car: CarDescription = CarDescription(), start=None, horizon: int = 79, planner=None,
-             name: str = "car"):
+def build_car(
+    description: CarDescription | None = None,
+    *,
+    start=None,
+    horizon: int = 79,
+    planner=None,
+    name: str = "car",
+    ground_size: float = 40.0,
+) -> Body:
     """The car as a :class:`~ppl_ige.physics.world.Body` tracking :data:`CAR_SITES`.
 
-    :param start: initial state ``[x, y, yaw, steer, ẋ, ẏ, yaw_rate, steer_rate]`` (default: at
-        rest at the origin, facing +x).
-    :param horizon: default planning horizon T, in control steps of ``car.timestep`` seconds (a
-        plan has T + 1 states).
-    :param planner: the body's default planner (default: ``ppl_ige.planning.ilqg.ILQG()``).
+    :param description: the car (default :class:`CarDescription`).
+    :param start: (8,) initial state ``[x, y, yaw, steer, ẋ, ẏ, yaw_rate, steer_rate]`` (default:
+        at rest at the origin, facing +x).
+    :param horizon: default planning horizon T, in control steps of ``description.timestep``
+        seconds (a plan has T + 1 states).
+    :param planner: the planner the body names (default None: iLQG, by
+        :func:`ppl_ige.planning.planner_for`).
+    :param name: the body's label.
+    :param ground_size: the ground plane's half-size (m).
     """
-    from .world import Body
-
-    model = build_car(car).compile()
+    car = CarDescription() if description is None else description
+    model = car_spec(car, ground_size).compile()
     start = None if start is None else np.asarray(start, dtype=float)
     return Body(model, CAR_SITES, start=start, horizon=horizon, name=name, description={"car": car.to_dict()},
                 planner=planner)
+
+
+def car_body(car: CarDescription = CarDescription(), start=None, horizon: int = 79, planner=None,
+             name: str = "car") -> Body:
+    """Deprecated: :func:`build_car` (the same arguments, ``start`` on keyword)."""
+    warnings.warn("ppl_ige.physics.car.car_body is deprecated: use ppl_ige.physics.build_car",
+                  DeprecationWarning, stacklevel=2)
+    return build_car(car, start=start, horizon=horizon, planner=planner, name=name)

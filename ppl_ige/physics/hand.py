@@ -14,13 +14,15 @@ All joints are hinges, so the state is ``x = [qpos, qvel]`` (``nx = 2 * (1 + 2 n
 the cylinder's angle first, and the control is the fingers' servo targets (``nu = 2 n``).
 Rolling a fingertip along the cylinder turns it by (tip travel) / (radius).
 
-:class:`ManipulationBody` is the compiled scene as a :class:`ppl_ige.physics.Body`; the
+:func:`build_hand` compiles a :class:`HandDescription` into a :class:`ManipulationBody` (a
+:class:`ppl_ige.physics.Body` that starts with the fingers settled on the cylinder); the
 manipulation model (its skills' tasks, sensor and observer) is ``ppl_ige.models.manipulation``.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import warnings
 from dataclasses import dataclass
 
 import mujoco
@@ -28,12 +30,12 @@ import numpy as np
 
 from .world import Body
 
-__all__ = ["HandScene", "build_hand", "ManipulationBody"]
+__all__ = ["HandDescription", "build_hand", "hand_model", "ManipulationBody"]
 
 
 @dataclass(frozen=True)
-class HandScene:
-    """The scene description: sizes in metres, masses in kg, gains in N m / rad.
+class HandDescription:
+    """The hand-and-cylinder scene: sizes in metres, masses in kg, gains in N m / rad.
 
     :param n_fingers: fingers around the cylinder (>= 2).
     :param cylinder_radius: and ``cylinder_half_height``, ``cylinder_mass``: the object.
@@ -74,10 +76,10 @@ class HandScene:
 
     def __post_init__(self):
         if int(self.n_fingers) != self.n_fingers or self.n_fingers < 2:
-            raise ValueError(f"HandScene: n_fingers must be an integer >= 2, got {self.n_fingers}")
+            raise ValueError(f"HandDescription: n_fingers must be an integer >= 2, got {self.n_fingers}")
         for name in ("cylinder_radius", "proximal_length", "distal_length", "tip_radius", "kp", "timestep"):
             if not np.isfinite(getattr(self, name)) or getattr(self, name) <= 0:
-                raise ValueError(f"HandScene: {name} must be positive, got {getattr(self, name)}")
+                raise ValueError(f"HandDescription: {name} must be positive, got {getattr(self, name)}")
 
     def tip_in_finger_frame(self, q1: float, q2: float) -> np.ndarray:
         """The fingertip's (x, y) (2,) in its finger's base frame (x points at the cylinder).
@@ -101,7 +103,7 @@ def _add_finger_link(body, joint: str, length: float, joint_range, scene) -> Non
     :param joint: the hinge's name.
     :param length: the capsule's length (m).
     :param joint_range: (lo, hi) the hinge's range (rad).
-    :param scene: the :class:`HandScene` (radii, masses, damping).
+    :param scene: the :class:`HandDescription` (radii, masses, damping).
     """
     body.add_joint(
         name=joint,
@@ -122,12 +124,14 @@ def _add_finger_link(body, joint: str, length: float, joint_range, scene) -> Non
     )
 
 
-def build_hand(scene: HandScene = HandScene()) -> mujoco.MjModel:
-    """Compile the hand-and-cylinder model of ``scene`` with ``mujoco.MjSpec``.
+def hand_model(description: HandDescription | None = None) -> mujoco.MjModel:
+    """Compile the hand-and-cylinder model of ``description`` with ``mujoco.MjSpec``.
 
-    :param scene: the scene description.
-    :returns: the compiled ``mujoco.MjModel`` (model name ``"twirl_hand"``).
+    :param description: the scene (default :class:`HandDescription`).
+    :returns: the compiled ``mujoco.MjModel`` (model name ``"twirl_hand"``); :func:`build_hand`
+        makes it a body.
     """
+    scene = HandDescription() if description is None else description
     spec = mujoco.MjSpec()
     spec.modelname = "twirl_hand"
     spec.compiler.degree = False
@@ -142,7 +146,18 @@ def build_hand(scene: HandScene = HandScene()) -> mujoco.MjModel:
         contype=0,
         conaffinity=0,
     )
+    _add_cylinder(spec, scene)
+    for i in range(scene.n_fingers):
+        _add_finger(spec, scene, i)
+    for i in range(scene.n_fingers):
+        for k in range(i + 1, scene.n_fingers):
+            spec.add_exclude(bodyname1=f"finger{i}_distal", bodyname2=f"finger{k}_distal")
+    spec.worldbody.add_camera(name="top", pos=[0, 0, 0.45], quat=[1, 0, 0, 0])
+    return spec.compile()
 
+
+def _add_cylinder(spec: mujoco.MjSpec, scene: HandDescription) -> None:
+    """The cylinder on its vertical hinge, with a mark (geom and site) on its rim."""
     obj = spec.worldbody.add_body(name="cylinder", pos=[0, 0, 0])
     obj.add_joint(
         name="cylinder_angle",
@@ -171,84 +186,110 @@ def build_hand(scene: HandScene = HandScene()) -> mujoco.MjModel:
     )
     obj.add_site(name="cylinder_mark", pos=[scene.cylinder_radius, 0, scene.cylinder_half_height])
 
+
+def _add_finger(spec: mujoco.MjSpec, scene: HandDescription, i: int) -> None:
+    """Finger ``i``: its base on the ring, two phalanges, the tip (geom and site) and two servos."""
     rb = scene.base_radius()
     l1, l2 = scene.proximal_length, scene.distal_length
-    for i in range(scene.n_fingers):
-        phi = 2 * np.pi * i / scene.n_fingers + np.pi / 2
-        yaw = phi + np.pi
-        quat = [np.cos(yaw / 2), 0, 0, np.sin(yaw / 2)]
-        base = spec.worldbody.add_body(
-            name=f"finger{i}_proximal", pos=[rb * np.cos(phi), rb * np.sin(phi), 0], quat=quat
-        )
-        _add_finger_link(base, f"finger{i}_j1", l1, scene.joint_range[0], scene)
-        distal = base.add_body(name=f"finger{i}_distal", pos=[l1, 0, 0])
-        _add_finger_link(distal, f"finger{i}_j2", l2, scene.joint_range[1], scene)
-        distal.add_geom(
-            name=f"finger{i}_tip",
-            type=mujoco.mjtGeom.mjGEOM_SPHERE,
-            pos=[l2, 0, 0],
-            size=[scene.tip_radius, 0, 0],
-            mass=scene.link_mass / 2,
-            friction=[scene.friction, 0.005, 0.0001],
-            rgba=[0.8, 0.5, 0.4, 1],
-        )
-        distal.add_site(name=f"finger{i}_tip", pos=[l2, 0, 0])
-        for j in (1, 2):
-            act = spec.add_actuator(
-                name=f"finger{i}_a{j}", target=f"finger{i}_j{j}", trntype=mujoco.mjtTrn.mjTRN_JOINT
-            )
-            act.set_to_position(kp=scene.kp)
-            act.ctrllimited = True
-            act.ctrlrange = list(scene.joint_range[j - 1])
-    for i in range(scene.n_fingers):
-        for k in range(i + 1, scene.n_fingers):
-            spec.add_exclude(bodyname1=f"finger{i}_distal", bodyname2=f"finger{k}_distal")
-    spec.worldbody.add_camera(name="top", pos=[0, 0, 0.45], quat=[1, 0, 0, 0])
-    return spec.compile()
+    phi = 2 * np.pi * i / scene.n_fingers + np.pi / 2
+    yaw = phi + np.pi
+    quat = [np.cos(yaw / 2), 0, 0, np.sin(yaw / 2)]
+    base = spec.worldbody.add_body(name=f"finger{i}_proximal", pos=[rb * np.cos(phi), rb * np.sin(phi), 0],
+                                   quat=quat)
+    _add_finger_link(base, f"finger{i}_j1", l1, scene.joint_range[0], scene)
+    distal = base.add_body(name=f"finger{i}_distal", pos=[l1, 0, 0])
+    _add_finger_link(distal, f"finger{i}_j2", l2, scene.joint_range[1], scene)
+    distal.add_geom(
+        name=f"finger{i}_tip",
+        type=mujoco.mjtGeom.mjGEOM_SPHERE,
+        pos=[l2, 0, 0],
+        size=[scene.tip_radius, 0, 0],
+        mass=scene.link_mass / 2,
+        friction=[scene.friction, 0.005, 0.0001],
+        rgba=[0.8, 0.5, 0.4, 1],
+    )
+    distal.add_site(name=f"finger{i}_tip", pos=[l2, 0, 0])
+    for j in (1, 2):
+        act = spec.add_actuator(name=f"finger{i}_a{j}", target=f"finger{i}_j{j}",
+                                trntype=mujoco.mjtTrn.mjTRN_JOINT)
+        act.set_to_position(kp=scene.kp)
+        act.ctrllimited = True
+        act.ctrlrange = list(scene.joint_range[j - 1])
+
+
+def _settled_start(model: mujoco.MjModel, scene: HandDescription, settle_steps: int) -> np.ndarray:
+    """(nx,) the rest state: the fingers settled on the cylinder in ``settle_steps`` steps, at rest,
+    the cylinder's angle reset to 0."""
+    u_rest = np.tile(np.asarray(scene.rest, float), scene.n_fingers)
+    d = mujoco.MjData(model)
+    d.qpos[1:] = u_rest
+    d.ctrl[:] = u_rest
+    for _ in range(int(settle_steps)):
+        mujoco.mj_step(model, d)
+    return np.concatenate([[0.0], d.qpos[1:], np.zeros(model.nv)])
+
+
+def build_hand(
+    description: HandDescription | None = None, *, horizon: int = 60, settle_steps: int = 100, planner=None
+) -> "ManipulationBody":
+    """The hand and its cylinder as a :class:`ManipulationBody`, started at rest.
+
+    :param description: the scene (default :class:`HandDescription`).
+    :param horizon: the default planning horizon T in control steps (plans span T+1 frames).
+    :param settle_steps: ``mj_step`` calls that settle the fingers on the cylinder for ``start``.
+    :param planner: the planner the body names (default None: iLQG).
+    """
+    scene = HandDescription() if description is None else description
+    model = hand_model(scene)
+    return ManipulationBody(model, scene, _settled_start(model, scene, settle_steps), horizon=horizon,
+                            planner=planner)
 
 
 class ManipulationBody(Body):
     """The hand as a :class:`ppl_ige.physics.Body`: the compiled model, its state layout,
     rollouts (``mujoco.rollout``), closed-loop batches (``mujoco.batch``), linearizations
-    (``mjd_transitionFD``) and the tracked sites' kinematics.
+    (``mjd_transitionFD``) and the tracked sites' kinematics. Built by :func:`build_hand`.
 
     State ``x = [qpos, qvel]`` (shape ``(nx,)``), cylinder angle first; control ``u`` the
     servo targets (shape ``(nu,)``, rad), clamped by MuJoCo to each joint's range. One
     control step is one ``mj_step`` of ``dt = model.opt.timestep``. ``start`` is the rest
-    state: fingers in the rest posture settled on the cylinder (``settle_steps`` steps),
-    everything at rest and the cylinder's angle reset to 0. Tracked sites: the fingertips
+    state (:func:`build_hand` settles the fingers on the cylinder). Tracked sites: the fingertips
     ``finger{i}_tip`` and ``cylinder_mark`` on the cylinder's rim (its angle made visible).
 
-    :param scene: the scene to build.
-    :param horizon: the default planning horizon T in control steps (plans span T+1 frames).
-    :param settle_steps: ``mj_step`` calls that settle the fingers on the cylinder for ``start``.
-    :param planner: the default planner (see :class:`ppl_ige.physics.Body`).
+    ``ManipulationBody(model, description, start, horizon=60, planner=None)``:
+
+    :param model: the compiled model of ``description`` (:func:`hand_model`).
+    :param description: the :class:`HandDescription` (kept as ``.scene``).
+    :param start: (nx,) the start state.
+    :param horizon: the default planning horizon T in control steps.
+    :param planner: the planner the body names (see :class:`ppl_ige.physics.Body`).
+
+    The old call ``ManipulationBody(scene=None, horizon=60, settle_steps=100, planner=None)`` (no
+    model first) still builds the body, with a ``DeprecationWarning``: use :func:`build_hand`.
     """
 
-    def __init__(
-        self, scene: HandScene = HandScene(), horizon: int = 60, settle_steps: int = 100, planner=None
-    ):
-        model = build_hand(scene)
-        u_rest = np.tile(np.asarray(scene.rest, float), scene.n_fingers)
-        d = mujoco.MjData(model)
-        d.qpos[1:] = u_rest
-        d.ctrl[:] = u_rest
-        for _ in range(settle_steps):
-            mujoco.mj_step(model, d)
-        start = np.concatenate([[0.0], d.qpos[1:], np.zeros(model.nv)])
-        sites = tuple(f"finger{i}_tip" for i in range(scene.n_fingers)) + ("cylinder_mark",)
+    def __init__(self, *args, **kwargs):
+        if not (args and isinstance(args[0], mujoco.MjModel)):
+            warnings.warn("ManipulationBody(scene, horizon=...) is deprecated: use "
+                          "ppl_ige.physics.build_hand(HandDescription(...), horizon=...)",
+                          DeprecationWarning, stacklevel=2)
+            args, kwargs = _old_arguments(*args, **kwargs)
+        self._setup(*args, **kwargs)
+
+    def _setup(self, model, description: HandDescription, start, *, horizon: int = 60, planner=None):
+        sites = tuple(f"finger{i}_tip" for i in range(description.n_fingers)) + ("cylinder_mark",)
         super().__init__(
             model,
             sites,
             start=start,
             horizon=horizon,
             name="twirl_hand",
-            description=dataclasses.asdict(scene),
+            description=dataclasses.asdict(description),
             planner=planner,
             threads=1,
         )
-        self.scene = scene
-        self.u_rest = u_rest
+        self.scene = description
+        self.u_rest = np.tile(np.asarray(description.rest, float), description.n_fingers)
 
     def cache_key(self):
         """The body's key for ``ige.handlers.cache``: the scene and the base body's key."""
@@ -282,3 +323,20 @@ class ManipulationBody(Body):
     def cylinder_angle(self, X) -> np.ndarray:
         """The cylinder's angle (rad) of states (..., nx)."""
         return np.asarray(X)[..., 0]
+
+
+def _old_arguments(scene=None, horizon: int = 60, settle_steps: int = 100, planner=None):
+    """The deprecated ``ManipulationBody(scene, horizon, settle_steps, planner)`` as the new
+    constructor's arguments."""
+    description = HandDescription() if scene is None else scene
+    model = hand_model(description)
+    start = _settled_start(model, description, settle_steps)
+    return (model, description, start), {"horizon": horizon, "planner": planner}
+
+
+def __getattr__(name):
+    if name == "HandScene":
+        warnings.warn("ppl_ige.physics.hand.HandScene is deprecated: use ppl_ige.physics.HandDescription",
+                      DeprecationWarning, stacklevel=2)
+        return HandDescription
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

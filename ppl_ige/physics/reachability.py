@@ -338,32 +338,17 @@ def reachability(
         ``(N, 3)`` or not finite, a model without actuators, ``qpos0`` not ``(nq,)``, a
         non-positive tolerance or a negative number of restarts.
     """
-    if model.nu == 0:
-        raise ValueError("the model has no actuators: reachability needs actuated dofs to move the site")
-    site_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, site) if isinstance(site, str) else -1
-    if site_id < 0:
-        names = [model.site(i).name for i in range(model.nsite)]
-        raise ValueError(f"unknown site {site!r}; the model's sites are {names}")
-    targets = _check_targets(targets)
-    qpos0 = _check_qpos0(model, qpos0)
-    tolerance = float(tolerance)
-    if not (np.isfinite(tolerance) and tolerance > 0):
-        raise ValueError(f"tolerance must be a positive number of metres, got {tolerance}")
-    if int(restarts) != restarts or restarts < 0:
-        raise ValueError(f"restarts must be a non-negative integer, got {restarts}")
-
+    site_id, targets, qpos0, tolerance = _check_arguments(model, site, targets, qpos0, tolerance, restarts)
     dofs = actuated_dofs(model, qpos0)
     lb, ub, free_hinge = _bounds(model, dofs, qpos0)
     keep = ~(ub <= lb)  # a zero-width range holds its joint still
     dofs, lb, ub, free_hinge = dofs[keep], lb[keep], ub[keep], free_hinge[keep]
     problem = _SiteIK(model, site_id, dofs, qpos0)
     x_first = np.clip(np.zeros(len(dofs)), lb, ub)
-    stop = tolerance / 10
-
     distance = np.empty(len(targets))
     qpos = np.empty((len(targets), model.nq))
     for i, target in enumerate(targets):
-        problem.reset(target, stop)
+        problem.reset(target, tolerance / 10)
         rng = None
         for start in range(int(restarts) + 1):
             if start == 0:
@@ -384,3 +369,22 @@ def reachability(
         distance[i] = problem.best_d
         qpos[i] = problem.qpos(problem.best_x)
     return Reachability(distance=distance, qpos=qpos, tolerance=tolerance)
+
+
+def _check_arguments(model, site, targets, qpos0, tolerance, restarts):
+    """:func:`reachability`'s arguments checked: the site's id, targets (N, 3), qpos0 (nq,) and the
+    tolerance as a float; ``ValueError`` with a one-line message otherwise."""
+    if model.nu == 0:
+        raise ValueError("the model has no actuators: reachability needs actuated dofs to move the site")
+    site_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, site) if isinstance(site, str) else -1
+    if site_id < 0:
+        names = [model.site(i).name for i in range(model.nsite)]
+        raise ValueError(f"unknown site {site!r}; the model's sites are {names}")
+    targets = _check_targets(targets)
+    qpos0 = _check_qpos0(model, qpos0)
+    tolerance = float(tolerance)
+    if not (np.isfinite(tolerance) and tolerance > 0):
+        raise ValueError(f"tolerance must be a positive number of metres, got {tolerance}")
+    if int(restarts) != restarts or restarts < 0:
+        raise ValueError(f"restarts must be a non-negative integer, got {restarts}")
+    return site_id, targets, qpos0, tolerance

@@ -38,7 +38,7 @@ __all__ = ["Body", "interpolation_grid"]
 
 
 class Body(Simulation, Derivatives, Pose, TangentSpace):
-    """A MuJoCo body: its model, start state, tracked sites and default planner.
+    """A MuJoCo body: its model, start state, tracked sites and (optionally) the planner it names.
 
     :param model: compiled model (built with ``mujoco.MjSpec`` or loaded from an MJCF file);
         any joints (hinge, slide, ball, free).
@@ -51,7 +51,9 @@ class Body(Simulation, Derivatives, Pose, TangentSpace):
         states x_0 .. x_T, its frames).
     :param name: a label, part of the cache key.
     :param description: the scene data the body was built from (kept for cache keys and saving).
-    :param planner: ``planner(body, task, **options) -> plan``; default ``ILQG()``.
+    :param planner: ``planner(body, task, **options) -> plan``, the planner this body names for
+        ``ige.plan`` (its ``default_planner``); default None, and then the planning layer
+        picks (:func:`ppl_ige.planning.planner_for`: iLQG). Physics never imports a planner.
     :param threads: threads for finite differences and rollouts (default: CPU count).
     """
 
@@ -95,7 +97,7 @@ class Body(Simulation, Derivatives, Pose, TangentSpace):
         if not np.all(np.isfinite(start)):
             raise ValueError("start must be finite")
         self.start = self.normalized(start)
-        self._planner = planner
+        self.default_planner = planner  # None: ppl_ige.planning.planner_for picks (the arrow points down)
         self._kinematics = None
         self._ws = Workspace(model)
         self._fd_model = derivative_model(model)
@@ -127,15 +129,6 @@ class Body(Simulation, Derivatives, Pose, TangentSpace):
             f"Body({self.name!r}, nx={self.nx}, nu={self.nu}, dt={self.dt}, horizon={self.horizon}, "
             f"sites={self.tracked_sites})"
         )
-
-    @property
-    def default_planner(self):
-        """The planner ``ige.plan`` uses for this body when none is given (``ILQG()``)."""
-        if self._planner is None:
-            from ..planning.ilqg import ILQG
-
-            self._planner = ILQG()
-        return self._planner
 
     @property
     def kinematics(self):

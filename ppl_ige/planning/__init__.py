@@ -2,6 +2,7 @@
 game planners for grids."""
 
 from .belief_grid import BeliefGrid
+from .default import planner_for
 from .ilqg import ILQG, Plan, backward_pass
 from .joint_planning import JointPlanner
 from .level_k import LevelKPlanner
@@ -15,5 +16,5 @@ __all__ = [
     "ILQG", "Plan", "backward_pass", "ReachTask",
     "LearnedLocalModels", "LocalModelsPlan",
     "BeliefGrid", "GridPOMDP", "DeterministicPOMDP", "reachable_belief_planner",
-    "MarkovGame", "JointPlanner", "LevelKPlanner",
+    "MarkovGame", "JointPlanner", "LevelKPlanner", "planner_for",
 ]

@@ -32,6 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from ..handlers.fingerprint import fingerprint
+from .default import planner_for
 from .plan import Plan
 from .tasks import ReachTask
 
@@ -138,7 +139,7 @@ class PlanAtlas:
             raise ValueError(f"PlanAtlas.build: needs lo < hi, two coordinates each, got {lo}, {hi}")
         if not (spacing > 0 and tolerance > 0 and max_refinements >= 0):
             raise ValueError("PlanAtlas.build: spacing and tolerance must be > 0, max_refinements >= 0")
-        planner = body.default_planner if planner is None else planner
+        planner = planner_for(body) if planner is None else planner
         base = ReachTask(site, np.zeros((1, 3))) if task is None else task
         t0 = time.perf_counter()
         step = float(spacing)
@@ -326,7 +327,7 @@ class PlanAtlas:
     @classmethod
     def cached(cls, directory, body, lo, hi, height, site="hand", progress=False, **options) -> "PlanAtlas":
         """The atlas of these arguments from ``directory`` if built before, else built and saved there."""
-        planner = options.get("planner") or body.default_planner
+        planner = options.get("planner") or planner_for(body)
         task = options.get("task") or ReachTask(site, np.zeros((1, 3)))
         args = {
             k: options.get(k, d) for k, d in (("spacing", 0.04), ("tolerance", 0.003), ("max_refinements", 2))

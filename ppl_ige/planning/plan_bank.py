@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .default import planner_for
 from .plan import Plan
 from .tasks import ReachTask
 
@@ -19,13 +20,13 @@ class PlanBank:
     already in the bank (warm starts from a neighbouring goal's plan, docs/architecture.md, Batching).
 
     :param body: the arm.
-    :param planner: an ``ILQG`` (default: the body's).
+    :param planner: an ``ILQG`` (default: :func:`~ppl_ige.planning.planner_for`'s).
     :param seeds: plans to start the bank with (a batched ``Plan``) and their targets (n, 3).
     """
 
     def __init__(self, body, planner=None, seeds: tuple[Plan, np.ndarray] | None = None):
         self.body = body
-        self.planner = planner if planner is not None else body.default_planner
+        self.planner = planner if planner is not None else planner_for(body)
         self.points = np.zeros((0, 3))
         self.arrays: dict = {k: [] for k in Plan._ARRAYS + Plan._OPTIONAL}
         self.index: dict = {}

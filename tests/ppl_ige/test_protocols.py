@@ -22,11 +22,8 @@ from ppl_ige.models.grid_games.intention import ByIntention
 from ppl_ige.models.manipulation import SkillGoals, goal_tasks, tracking_sensor
 from ppl_ige.models.parking import ParkingScene
 from ppl_ige.models.reaching import ReachingScene, ScaledSensor
-from ppl_ige.physics import build_arm
-from ppl_ige.physics.car import car_body
-from ppl_ige.physics.hand import ManipulationBody
-from ppl_ige.physics.room import room_body
-from ppl_ige.planning import ILQG, JointPlanner, LearnedLocalModels, LevelKPlanner
+from ppl_ige.physics import build_arm, build_car, build_hand, build_room
+from ppl_ige.planning import ILQG, JointPlanner, LearnedLocalModels, LevelKPlanner, planner_for
 from ppl_ige.planning.markov_game import PlayerTask
 from ppl_ige.planning.plan_bank import PlanBank
 from ppl_ige.planning.plans import stack_plans
@@ -43,19 +40,19 @@ def leading_parameters(fn, n: int) -> list[str]:
 
 @pytest.fixture(scope="module")
 def room():
-    return room_body()
+    return build_room()
 
 
 @pytest.fixture(scope="module")
 def hand():
-    return ManipulationBody()
+    return build_hand()
 
 
 def test_bodies(room, hand):
-    for body in (build_arm(), car_body(), room, hand):
-        assert isinstance(body, P.Body), type(body)
+    for body in (build_arm(), build_car(), room, hand):
+        assert isinstance(body, P.BodyLike), type(body)
         assert body.horizon >= 1 and np.shape(body.start) == (body.nx,)
-        assert isinstance(body.default_planner, P.Planner)
+        assert isinstance(planner_for(body), P.Planner)
 
 
 def test_tasks(hand):
@@ -85,7 +82,7 @@ def test_plans(room):
     plan = ige.plan(room, ReachTask("puck", doors, control_weight=0.01))
     stacked = stack_plans([plan[0], plan[1]])
     for p in (plan, stacked):
-        assert isinstance(p, P.Plan), type(p)
+        assert isinstance(p, P.PlanLike), type(p)
         np.testing.assert_array_equal(np.asarray(p[1].states), np.asarray(plan.states)[1])
 
 
@@ -93,7 +90,7 @@ def test_sensors(room):
     base = Sensor(room, ("puck",), 0.05)
     linear = LinearSensor(torch.eye(4)[:2], covariance=torch.eye(2) * 0.01)
     for sensor in (base, linear, ScaledSensor(base, torch.tensor([1.0, 2.0]))):
-        assert isinstance(sensor, P.Sensor), type(sensor)
+        assert isinstance(sensor, P.SensorLike), type(sensor)
         x = torch.zeros(3, room.nx, dtype=torch.float64)
         assert sensor.observe(x).shape[-1] == sensor.dim
         assert sensor.jacobian(x).shape[-2:] == (sensor.dim, room.nx)
@@ -122,3 +119,43 @@ def test_goal_scenes(room, hand):
         assert torch.allclose(prior.probs.sum(), torch.tensor(1.0, dtype=prior.probs.dtype))
         assert isinstance(scene.task(torch.tensor(0)), P.Task)
         assert scene.sensor.dim >= 1 and isinstance(scene.motion_noise, MotionNoise)
+
+
+def test_the_engine_checks_the_protocols_where_a_users_object_enters(room):
+    """A user's object that lacks a protocol's attribute is refused at the boundary with a one-line
+    TypeError naming what it lacks (not an AttributeError deep inside)."""
+    from ppl_ige.distributions import TrajectoryLikelihood
+    from ppl_ige.goals import goal_model
+
+    class NotASensor:
+        dim = 2
+
+    plan = ige.plan(room, ReachTask("puck", np.array([[1.0, 2.0, 0.0]]), control_weight=0.01))
+    with pytest.raises(TypeError, match=r"TrajectoryLikelihood: a NotASensor is not a SensorLike .*observe"):
+        TrajectoryLikelihood(plan, NotASensor())
+    with pytest.raises(TypeError, match="goal_model: a DoorRoomLookalike is not a GoalScene"):
+        goal_model(type("DoorRoomLookalike", (), {})(), np.zeros((2, 2)))
+    with pytest.raises(TypeError, match="ILQG: a object is not a BodyLike"):
+        ILQG()(object(), ReachTask("puck", np.array([[1.0, 2.0, 0.0]])))
+    with pytest.raises(TypeError, match="act: a str is not a Agent .*policy"):
+        ige.act("agent", 0, 0, 0)
+
+
+def test_no_two_public_classes_of_the_engine_share_a_name():
+    import importlib
+    import pkgutil
+
+    seen = {}
+    for info in pkgutil.walk_packages(ige.__path__, "ppl_ige."):
+        module = importlib.import_module(info.name)
+        for name, obj in vars(module).items():
+            if inspect.isclass(obj) and not name.startswith("_") and obj.__module__ == info.name:
+                seen.setdefault(name, []).append(info.name)
+    shared = {n: m for n, m in seen.items() if len(m) > 1}
+    assert not shared, shared
+
+
+def test_the_old_protocol_names_warn_and_name_the_new_ones():
+    for old, new in (("Body", "BodyLike"), ("Plan", "PlanLike"), ("Sensor", "SensorLike")):
+        with pytest.warns(DeprecationWarning, match=f"protocols.{new}"):
+            assert getattr(P, old) is getattr(P, new)

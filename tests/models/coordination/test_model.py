@@ -6,6 +6,7 @@ import pytest
 from ppl_ige.models import coordination as cr
 from ppl_ige.models.cli import main as cli_main
 from ppl_ige.models.coordination import model as cm
+from ppl_ige.models.coordination import observer as co
 
 
 @pytest.fixture(scope="module")
@@ -93,9 +94,11 @@ def test_the_decision_loop_sees_only_estimates_of_the_other(monkeypatch, scene):
             return fn(scene, arm, start, horizon, *rest, **kw)
         return wrapped
 
-    monkeypatch.setattr(cm, "infer_other", spy("infer", cm.infer_other))
-    monkeypatch.setattr(cm, "plan_other", spy("plan", cm.plan_other))
-    monkeypatch.setattr(cm, "estimate_other", spy("estimate", cm.estimate_other))
+    monkeypatch.setattr(co, "infer_other", spy("infer", co.infer_other))
+    plan_spy = spy("plan", co.plan_other)
+    monkeypatch.setattr(co, "plan_other", plan_spy)       # the filter's plans (estimate_other)
+    monkeypatch.setattr(cm, "plan_other", plan_spy)       # the decision loop's
+    monkeypatch.setattr(co, "estimate_other", spy("estimate", co.estimate_other))
     run = cm.coordinate(scene, seed=5)
     k, T = scene.replan_every, scene.frames - 1
     points = list(range(0, T, k))

@@ -7,11 +7,11 @@ from ppl_ige.goals import goal_model, synthetic_observations
 from ppl_ige.inference import enumerate as enumerate_posterior
 from ppl_ige.inference.importance import importance
 from ppl_ige.inference.smc import smc
-from ppl_ige.models.door_room import DoorRoom, door_task, room_body
+from ppl_ige.models.door_room import DoorRoom, build_room, door_task
 
 
 def test_door_inferred_alike_by_all_three_handlers():
-    scene = DoorRoom(room_body())
+    scene = DoorRoom(build_room())
     plans = ige.plan(scene.body, door_task([0, 1]))
     assert (plans.final_error < 0.01).all()
     y = synthetic_observations(scene, 0, seed=2)

@@ -23,14 +23,14 @@ from ppl_ige.models.manipulation.adroit_pen import (
     pen_twirl_task,
 )
 from ppl_ige.models.manipulation.goal_reading import goal_reading, ilqg_demonstrations
-from ppl_ige.physics.adroit import AdroitBody
+from ppl_ige.physics.adroit import build_adroit
 from ppl_ige.planning.local_models import LearnedLocalModels
 from tests.models.manipulation.test_model import run_cli
 
 
 @pytest.fixture(scope="module")
 def pen():
-    return AdroitBody("pen", horizon=30)
+    return build_adroit("pen", horizon=30)
 
 
 def test_the_learner_turns_the_pen(pen):

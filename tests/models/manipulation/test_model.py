@@ -18,7 +18,7 @@ from ppl_ige.planning.local_models import LearnedLocalModels
 
 @pytest.fixture(scope="module")
 def body():
-    return M.ManipulationBody()
+    return M.build_hand()
 
 
 def test_hand_layout_and_rest_state(body):
@@ -50,7 +50,7 @@ def test_the_fingers_turn_the_cylinder_both_ways(body):
     )[-1, 0]
     assert turn([-0.15, 0.0]) > 0.3
     assert turn([0.15, 0.15]) < -0.3
-    spec_free = M.build_hand(body.scene)
+    spec_free = M.hand_model(body.scene)
     spec_free.geom_contype[:] = 0
     spec_free.geom_conaffinity[:] = 0
     free = Body(spec_free, start=body.start)
@@ -167,9 +167,9 @@ def test_bad_input(body):
     with pytest.raises(ValueError, match="horizon"):
         M.hold_task(body, "spread", horizon=1)
     with pytest.raises(ValueError, match="n_fingers"):
-        M.HandScene(n_fingers=1)
+        M.HandDescription(n_fingers=1)
     with pytest.raises(ValueError, match="cylinder_radius"):
-        M.HandScene(cylinder_radius=-0.01)
+        M.HandDescription(cylinder_radius=-0.01)
     with pytest.raises(ValueError, match="skill"):
         M.goal_tasks(body, "juggle")
     other = M.twirl_task(body, 1, 0.5)

@@ -11,7 +11,7 @@ import ppl_ige as ige
 from ppl_ige import goals as G
 from ppl_ige.models import parking
 from ppl_ige.models.cli import main as cli_main
-from ppl_ige.physics.car import CarDescription, build_car
+from ppl_ige.physics.car import CarDescription, car_spec
 
 
 @pytest.fixture(scope="module")
@@ -38,7 +38,7 @@ def drives(scene, plans):
 def test_car_is_a_kinematic_bicycle():
     """Steady cornering: yaw rate = v_rear tan(δ) / L and no lateral slip at the rear axle (Rajamani §2.2)."""
     car = CarDescription()
-    model = build_car(car).compile()
+    model = car_spec(car).compile()
     assert model.nq == model.nv == 4 and model.nu == 4
     data = mujoco.MjData(model)
     for _ in range(60):

@@ -23,6 +23,7 @@ from ppl_ige.models.reaching.continuous import (
     synthetic_reach_to,
     table_rectangle,
 )
+from ppl_ige.planning import planner_for
 from ppl_ige.planning.tasks import ReachTask
 
 
@@ -76,7 +77,7 @@ def test_plan_bank_plans_each_target_once_and_warm_starts(short):
     assert plan.states.shape[0] == 8 and bank.planned == 6
     assert (plan.final_error <= 0.01).all()
     np.testing.assert_array_equal(plan.states[6:], plan.states[:2])
-    cold = scene.body.default_planner(scene.body, ReachTask(scene.sites[0], pts[:2]))
+    cold = planner_for(scene.body)(scene.body, ReachTask(scene.sites[0], pts[:2]))
     np.testing.assert_allclose(plan.states[:2, -1], cold.states[:, -1], atol=0.01)
     again = bank(scene.body, ReachTask(scene.sites[0], pts[3:5]))
     assert bank.planned == 6 and bank.served == 4

@@ -12,15 +12,16 @@ import numpy as np
 import pytest
 
 from ppl_ige.physics import adroit
-from ppl_ige.physics.adroit import FINGERTIP_SITES, AdroitBody, adroit_mjcf
+from ppl_ige.physics.adroit import FINGERTIP_SITES, AdroitBody, adroit_mjcf, build_adroit
 
 
 @pytest.fixture(scope="module")
 def pen():
-    return AdroitBody("pen", horizon=20)
+    return build_adroit("pen", horizon=20)
 
 
 def test_the_pen_scene_has_the_hand_and_the_pen(pen):
+    assert isinstance(pen, AdroitBody) and pen.scene == "pen"
     assert (pen.nq, pen.nv, pen.nu, pen.nx) == (30, 30, 24, 60)
     assert pen.dt == pytest.approx(0.01)                                   # 5 steps of 2 ms
     assert pen.tracked_sites == (*FINGERTIP_SITES, "object_top", "object_bottom")

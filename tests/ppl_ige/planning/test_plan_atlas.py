@@ -8,6 +8,7 @@ import pytest
 
 from ppl_ige.models.reaching.continuous import table_rectangle
 from ppl_ige.models.reaching.scene import ReachingScene
+from ppl_ige.planning import planner_for
 from ppl_ige.planning.plan_atlas import PlanAtlas
 from ppl_ige.planning.tasks import ReachTask
 
@@ -42,7 +43,7 @@ def test_interpolated_plans_land_near_fully_planned_ones(scene, atlas):
     """Against iLQG on the targets themselves, at random points (not the build's cell centres)."""
     rng = np.random.default_rng(3)
     xy = rng.uniform(atlas.lo, atlas.hi, (6, 2))
-    full = scene.body.default_planner(scene.body, ReachTask("hand", atlas.points(xy)))
+    full = planner_for(scene.body)(scene.body, ReachTask("hand", atlas.points(xy)))
     interp = atlas.plan(xy)
     hand = lambda X: scene.body.site_positions(X.reshape(-1, scene.body.nx), "hand")[:, 0].reshape(  # noqa: E731
         len(xy), -1, 3
