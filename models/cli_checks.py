@@ -7,14 +7,15 @@ from __future__ import annotations
 import argparse
 import warnings
 
-from .cli import _WRITING, CliError
+from .common.cli_support import _WRITING, CliError
 
 __all__ = ["check_existing_outputs", "chosen_parser", "warn_unused_options", "UNUSED_OPTIONS"]
 
 
 def check_existing_outputs(parser, args) -> None:
-    """Refuse an existing output file (an :func:`~ppl_ige.models.cli.output_file` option) unless
-    ``--overwrite`` (or ``--resume``, which continues the files a run wrote: its tables judge them)."""
+    """Refuse an existing output file (an :func:`~ppl_ige.models.common.cli_support.output_file`
+    option) unless ``--overwrite`` (or ``--resume``, which continues the files a run wrote: its
+    tables judge them)."""
     from pathlib import Path
 
     command = chosen_parser(parser, args)
@@ -45,14 +46,35 @@ def chosen_parser(parser, args):
         current = action.choices[name]
 
 
+def _exact(a) -> bool:
+    """Whether the run draws no random number: exact enumeration of observed frames (a file or
+    a grid ``--stream``), nothing simulated."""
+    observed = getattr(a, "observations", None) is not None or getattr(a, "stream", None) is not None
+    return getattr(a, "method", None) == "enumerate" and observed
+
+
 UNUSED_OPTIONS = (
-    ("--particles", "particles",
+    (None, "--particles", "particles",
      lambda a: getattr(a, "method", None) == "enumerate" and getattr(a, "goals", None) != "continuous",
      "--particles is not used by --method enumerate (exact enumeration draws no particles); it applies "
      "to --method importance and smc"),
+    (("reach", "park"), "--seed", "seed", _exact,
+     "--seed is not used here: exact enumeration of observed frames draws no random numbers (it seeds a "
+     "simulated reach or drive, and --method importance and smc)"),
+    (("grid-game",), "--seed", "seed", lambda a: getattr(a, "observe", None) is not None,
+     "--seed is not used with --observe (the recorded match is judged exactly; the seed draws the moves "
+     "of a match played here)"),
+    (("food-trucks",), "--seed", "seed", lambda a: not getattr(a, "compare_people", False),
+     "--seed is the bootstrap's seed: it is used with --compare-people only (the model's predictions "
+     "are exact)"),
+    (("food-trucks",), "--boot", "boot", lambda a: not getattr(a, "compare_people", False),
+     "--boot is used with --compare-people only (the bootstrap of the comparison with people)"),
 )
-"""Options a setting of the command does not use: ``(option, dest, unused(args), warning)``; a
-given option that is unused is one ``warning:`` line (never silently ignored)."""
+"""Options a setting of a command does not use: ``(commands, option, dest, unused(args), warning)``
+(``commands`` the subcommands it applies to, None: every command with the option); a given
+option that is unused is one ``warning:`` line (never silently ignored). An option that cannot go
+with a setting at all (``reach --site`` without ``--mjcf``, ``grid-game --rounds`` with
+``--observe``) is refused by its command instead."""
 
 
 def warn_unused_options(parser, argv, args) -> None:
@@ -68,6 +90,8 @@ def warn_unused_options(parser, argv, args) -> None:
             hits = [o for o in known if o == name] or [o for o in known if o.startswith(name)]
             if len(hits) == 1:
                 given.add(hits[0])
-    for option, dest, unused, text in UNUSED_OPTIONS:
-        if option in given and option in known and hasattr(args, dest) and unused(args):
+    name = getattr(command, "prog", "").partition(" ")[2]        # "reach", "batch reach"
+    for commands, option, dest, unused, text in UNUSED_OPTIONS:
+        mine = commands is None or name in commands
+        if mine and option in given and option in known and hasattr(args, dest) and unused(args):
             warnings.warn(text, UserWarning, stacklevel=2)

@@ -8,6 +8,8 @@ The primitives and handlers are imported on first use (PEP 562), so that importi
 submodule such as the command line's does not pay for Pyro and torch up front.
 """
 
+from . import command_start  # noqa: F401, I001 - first: Ctrl-C while ``ppl-ige`` starts is one line
+
 import importlib
 
 __all__ = ["plan", "simulate", "act", "perceive", "update_belief", "handlers", "goals", "protocols",

@@ -3,7 +3,7 @@ embedded Dask cluster or an existing one (README, "Beyond one machine")."""
 
 from __future__ import annotations
 
-from ..cli import add_command
+from ..common.cli_support import add_command
 
 
 def register(subparsers) -> None:

@@ -116,7 +116,8 @@ def score_recording(description: tuple[str, str], path: str, plans: dict, *, see
     :returns: ``{"probs": (n, K) float64, "frames_seen": int, "cache": the cache's counts by
         type}`` (a plan computed here, not read from ``plans``, shows as a miss; with ``timing``,
         ``{"timed_tables": {"built": n}}``, 0 when the shared tables served).
-    :raises ppl_ige.models.cli.CliError: a file that cannot be read as a recording of the scene.
+    :raises ppl_ige.models.common.cli_support.CliError: a file that cannot be read as a recording of
+        the scene.
     """
     import ppl_ige as ige
 
@@ -127,7 +128,7 @@ def score_recording(description: tuple[str, str], path: str, plans: dict, *, see
         recording_limit,
         timed_posterior_by_method,
     )
-    from ..reaching.command import check_reach_distance
+    from ..reaching.records import check_reach_distance
 
     scene = scene_from_description(description)
     if description[0] in PLACED_KINDS:

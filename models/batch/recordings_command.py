@@ -16,7 +16,7 @@ import glob
 import os
 from pathlib import Path
 
-from ..cli import CliError, output_file
+from ..common.cli_support import CliError, output_file
 from ..common.goal_command import add_inference_options
 from .runner import Table, add_run_options, print_summary, run_items
 

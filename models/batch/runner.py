@@ -18,7 +18,7 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
-from ..cli import CliError, Interrupted, add_overwrite_option, integer_at_least, output_file
+from ..common.cli_support import CliError, Interrupted, add_overwrite_option, integer_at_least, output_file
 
 __all__ = ["add_run_options", "Table", "run_items"]
 
@@ -46,9 +46,10 @@ SIDE_FILES = (".run.json", ".tmp")
 
 
 def results_file():
-    """The argparse type of a results table (``--out``, ``--per-frame``): :func:`~..cli.output_file`
-    of a ``.csv`` whose side files (:data:`SIDE_FILES`) fit the file system's names; an existing
-    table is judged by ``--resume`` and ``--overwrite`` when it is opened."""
+    """The argparse type of a results table (``--out``, ``--per-frame``):
+    :func:`~ppl_ige.models.common.cli_support.output_file` of a ``.csv`` whose side files
+    (:data:`SIDE_FILES`) fit the file system's names; an existing table is judged by ``--resume``
+    and ``--overwrite`` when it is opened."""
     return output_file(".csv", (".csv",), resumable=True, sidecars=SIDE_FILES)
 
 
@@ -215,7 +216,8 @@ def run_items(args, command: str, work: Callable, items: Sequence, keys: Sequenc
 
 def _left_after_failure(stack, table: Table, long: Table | None, main, e: BaseException) -> None:
     """After a failed or interrupted run: close the tables, remove those without a data row
-    (and their run records); for Ctrl-C, raise :class:`~..cli.Interrupted` saying what is kept."""
+    (and their run records); for Ctrl-C, raise
+    :class:`~ppl_ige.models.common.cli_support.Interrupted` saying what is kept."""
     try:
         stack.close()
     except (CliError, OSError):          # the close's own write failed (a full disk): the first error stands
@@ -238,7 +240,7 @@ def print_summary(summary: dict, as_json: bool) -> int:
     """
     import sys
 
-    from ..cli import CliError, print_json
+    from ..common.cli_support import CliError, print_json
 
     if summary["ran"] and summary["errors"] == summary["ran"]:
         first = summary["first_errors"][0]

@@ -19,7 +19,7 @@ Examples::
 from __future__ import annotations
 
 from ..btom.command import BOOT_REASON, MAX_BOOT
-from ..cli import CliError, integer_between
+from ..common.cli_support import CliError, integer_between
 from ..grid_games.command import beta_type, norm_bonus_type, rounds_type
 from ..grid_games.constants import BETA, NORM_WEIGHT
 from .runner import Table, add_run_options, print_summary, run_items
@@ -31,7 +31,7 @@ def register_sweeps(subparsers, add_command) -> None:
     """Add ``food-trucks`` and ``grid-game`` to ``ppl-ige sweep``.
 
     :param subparsers: the ``sweep`` command's subparsers.
-    :param add_command: :func:`ppl_ige.models.cli.add_command`.
+    :param add_command: :func:`ppl_ige.models.common.cli_support.add_command`.
     """
     epilog = __doc__.split("Examples::")[1]
     p = add_command(subparsers, "food-trucks", help="BToM models over a grid of betas, against people",

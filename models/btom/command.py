@@ -15,7 +15,7 @@ from __future__ import annotations
 import math
 import sys
 
-from ..cli import CliError, add_command, integer_between, print_json, save_figure, seed
+from ..common.cli_support import CliError, add_command, integer_between, print_json, save_figure, seed
 
 WORLD_NAMES = {"L": 0, "M": 1, "none": 2}
 DEFAULT_BETA = {1: 2.5, 2: 1.5}

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import sys
 
-from ..cli import CliError, add_command, print_json
+from ..common.cli_support import CliError, add_command, print_json
 
 
 def register(subparsers) -> None:

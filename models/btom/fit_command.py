@@ -27,7 +27,7 @@ MAX_FOLDS = 20
 
 def register_fit_food_trucks(subparsers, add_command) -> None:
     """Add ``food-trucks`` to the ``fit`` command's sub-commands."""
-    from ..cli import integer_between, output_file
+    from ..common.cli_support import integer_between, output_file
 
     p = add_command(subparsers, "food-trucks",
                     help="fit BToM to people's ratings (hierarchical, SVI or NUTS)",
@@ -64,7 +64,7 @@ def register_fit_food_trucks(subparsers, add_command) -> None:
 
 
 def _load(args):
-    from ..cli import CliError
+    from ..common.cli_support import CliError
     from . import data as btom_data
 
     loader = btom_data.load_exp1 if args.experiment == 1 else btom_data.load_exp2
@@ -95,7 +95,7 @@ def _lab_people(path: str, experiment: int):
 
 
 def run(args) -> int:
-    from ..cli import CliError, print_json
+    from ..common.cli_support import CliError, print_json
     from .fit.run import fit_food_trucks
 
     data, people, heuristic = _load(args)
@@ -125,7 +125,7 @@ def _write_json(document: dict, path: str) -> None:
     """Write ``document`` whole or not at all (a temporary file renamed into place)."""
     import json
 
-    from ..cli import CliError
+    from ..common.cli_support import CliError
 
     try:
         text = json.dumps(document, allow_nan=False, indent=1)
@@ -145,7 +145,7 @@ def _write_json(document: dict, path: str) -> None:
 def _plots(result, path: str) -> list[str]:
     from pathlib import Path
 
-    from ..cli import save_figure
+    from ..common.cli_support import save_figure
     from .fit.plots import plot_subject_betas, plot_trace
 
     second = Path(path)
@@ -157,11 +157,23 @@ def _plots(result, path: str) -> list[str]:
     return [path]
 
 
+def _ranges(numbers) -> str:
+    """Sorted numbers as runs, ``[1, 2, 3, 5]`` -> ``"1-3, 5"``."""
+    runs, numbers = [], sorted(int(n) for n in numbers)
+    for n in numbers:
+        if runs and n == runs[-1][1] + 1:
+            runs[-1][1] = n
+        else:
+            runs.append([n, n])
+    return ", ".join(f"{a}" if a == b else f"{a}-{b}" for a, b in runs)
+
+
 def _print_summary(result, doc: dict) -> None:
     ratings = result.ratings
     print(f"Experiment {result.experiment}: {result.model} fitted by {result.method} to "
           f"{len(ratings.subjects)} "
           f"subjects x {len(ratings.scenarios)} scenarios ({ratings.n} ratings)")
+    print(f"  scenarios used: {_ranges(ratings.scenarios)}")
     excluded = doc["excluded"]
     for what in ("subjects", "scenarios"):
         if excluded.get(what):

@@ -37,6 +37,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ppl_ige.validation import quoted_cell
+
 __all__ = ["People", "OPTION_NAMES", "CSV_COLUMNS", "load_exp1_people", "load_exp2_people",
            "write_people_csv", "read_people_csv"]
 
@@ -200,7 +202,7 @@ def _parse_int(text: str, column: str, where: str) -> int:
     try:
         return int(text)
     except ValueError:
-        raise ValueError(f"{where}: {column} {text!r} is not an integer") from None
+        raise ValueError(f"{where}: {column} {quoted_cell(text)} is not an integer") from None
 
 
 def _parse_rating(text: str, where: str) -> float:
@@ -209,9 +211,10 @@ def _parse_rating(text: str, where: str) -> float:
     try:
         value = float(text)
     except ValueError:
-        raise ValueError(f"{where}: rating {text!r} is not a number") from None
+        raise ValueError(f"{where}: rating {quoted_cell(text)} is not a number") from None
     if not math.isfinite(value):
-        raise ValueError(f"{where}: rating {text!r} is not a finite number (leave it empty if missing)")
+        raise ValueError(f"{where}: rating {quoted_cell(text)} is not a finite number (leave it empty if "
+                         "missing)")
     return value
 
 
@@ -222,7 +225,7 @@ def _parse_row(row: dict, where: str) -> tuple:
         raise ValueError(f"{where}: experiment {experiment} is not 1 or 2")
     quantity = row["quantity"].strip()
     if quantity not in OPTION_NAMES[experiment]:
-        raise ValueError(f"{where}: quantity {quantity!r} is not one of "
+        raise ValueError(f"{where}: quantity {quoted_cell(quantity)} is not one of "
                          f"{', '.join(OPTION_NAMES[experiment])} (Experiment {experiment})")
     scenario = _parse_int(row["scenario"], "scenario", where)
     option = _parse_int(row["option"], "option", where)
@@ -262,7 +265,7 @@ def _read_rows(path: Path) -> dict:
             raise ValueError(f"{where}: one experiment per file, found {sorted(experiments)}")
         if tuple(key) in cells:
             raise ValueError(f"{where}: duplicate row for quantity {key[0]}, scenario {key[1]}, "
-                             f"option {key[2]}, subject {key[3]}")
+                             f"option {key[2]}, subject {quoted_cell(key[3])}")
         cells[tuple(key)] = rating
     if not cells:
         raise ValueError(f"{path}: no ratings")
@@ -277,7 +280,8 @@ def _check_complete(cells: dict, quantities: list, scenarios: list, subjects: li
             for k in range(1, len(OPTION_NAMES[experiment][q]) + 1):
                 for subject in subjects:
                     if (q, s, k, subject) not in cells:
-                        raise ValueError(f"{path}: ragged data: subject {subject} has no row for "
+                        who = quoted_cell(subject)
+                        raise ValueError(f"{path}: ragged data: subject {who} has no row for "
                                          f"quantity {q}, scenario {s}, option {k}")
 
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 import time
 
-from ppl_ige.models.cli import CliError
+from .cli_support import CliError
 
 METHODS = ("enumerate", "importance", "smc")
 """Inference methods of a goal command: exact enumeration, importance sampling, SMC."""

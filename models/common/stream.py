@@ -15,7 +15,7 @@ atlas) ``"posterior"`` is the particles' summary ``{"mean": [x, y], "covariance"
 ``seconds`` is the wall time spent on the frame once its row is read (updating the posterior
 and writing its line, less the write itself).
 A source is any iterable of frames, (m,) float arrays with NaN where tracking was lost; a
-bad header or row raises :class:`~ppl_ige.models.cli.CliError` (exit 2; the frames answered
+bad header or row raises :class:`~ppl_ige.models.common.cli_support.CliError` (exit 2; the frames answered
 before it stay answered).
 """
 
@@ -27,7 +27,7 @@ import math
 import sys
 import time
 
-from ..cli import CliError
+from .cli_support import CliError
 from .goal_command import finite_cell
 
 STDIN = "-"
@@ -224,15 +224,18 @@ def continuous_frame_line(t: int, summary: dict, seconds: float) -> str:
                        "and units") from None
 
 
-def run_continuous_stream(scene, args, columns, check_row=None, stdin=None, stdout=None, stderr=None) -> int:
-    """``reach --stream --goals continuous``: the scene's plan atlas (built once and cached,
-    :func:`ppl_ige.models.reaching.continuous.scene_atlas`), then ``--particles`` particles of
-    :class:`~ppl_ige.goals.atlas_filter.ContinuousGoalSMC`, one JSON line per frame."""
+def run_continuous_stream(scene, args, columns, scene_atlas, check_row=None, stdin=None, stdout=None,
+                          stderr=None) -> int:
+    """``reach --stream --goals continuous``: the scene's plan atlas, then ``--particles``
+    particles of :class:`~ppl_ige.goals.atlas_filter.ContinuousGoalSMC`, one JSON line per frame.
+
+    :param scene_atlas: ``scene_atlas(scene)`` -> the plan atlas (the reaching family's
+        :func:`ppl_ige.models.reaching.continuous.scene_atlas`, built once and cached), given by
+        the command so that this shared module imports no family.
+    """
     import numpy as np
 
     from ppl_ige.goals.atlas_filter import AtlasTables, ContinuousGoalSMC
-
-    from ..reaching.continuous import scene_atlas
 
     stdout = stdout if stdout is not None else sys.stdout
     stderr = stderr if stderr is not None else sys.stderr

@@ -10,7 +10,7 @@ other one (receding horizon).
 
 from __future__ import annotations
 
-from ..cli import CliError, add_command, integer_at_least
+from ..common.cli_support import CliError, add_command, integer_at_least
 
 
 def register(subparsers) -> None:
@@ -51,7 +51,7 @@ def _summary(scene, run):
 def run(args) -> int:
     import sys
 
-    from ..cli import print_json, save_figure
+    from ..common.cli_support import print_json, save_figure
     from . import model as cr
 
     scene = cr.CoordinationScene(replan_every=args.replan_every)

@@ -8,7 +8,7 @@ ratings).
 
 from __future__ import annotations
 
-from ..cli import add_command
+from ..common.cli_support import add_command
 
 
 def register(subparsers) -> None:

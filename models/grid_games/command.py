@@ -3,12 +3,9 @@
 
 from __future__ import annotations
 
-from ..cli import add_command, finite_between, integer_between
-from .constants import BETA, NORM_WEIGHT
+from ..common.cli_support import add_command, finite_between, integer_between
+from .constants import BETA, MAX_ROUNDS, NORM_WEIGHT
 
-MAX_ROUNDS = 10_000
-"""The most rounds ``grid-game`` plays: 3,000 rounds took 0.7 s of play here (beyond the
-planning), so 10,000 are a few seconds and a 10 MB JSON file."""
 MAX_BETA = 1e4
 """The largest inverse temperature (and norm bonus): at 10^4 every policy is deterministic to
 machine precision, and 10^308 overflowed to NaN probabilities."""
@@ -63,20 +60,20 @@ def run(args) -> int:
     :param args: the parsed arguments.
     :returns: the exit status, 0.
     """
-    from ppl_ige.models.cli import print_json
+    from ..common.cli_support import print_json
 
     if args.observe is not None:
         return _observe(args)
-    from ppl_ige.models.grid_games import PolicyTables, make_game, play_match
+    from . import PolicyTables, make_game, play_match
 
     args.rounds = 30 if args.rounds is None else args.rounds
     tables = PolicyTables(make_game(args.game), beta=args.beta)
     match = play_match(args.game, rounds=args.rounds, seed=args.seed, lesion=args.lesion, beta=args.beta,
                        norm_weight=args.norm_bonus, tables=tables)
     if args.plot:
-        from ppl_ige.models.cli import save_figure
-        from ppl_ige.models.grid_games.observe import Judgment
-        from ppl_ige.models.grid_games.observe_plots import plot_judgments
+        from ..common.cli_support import save_figure
+        from .observe import Judgment
+        from .observe_plots import plot_judgments
 
         rows = [Judgment(i, t, tuple(pair), float(p[1]), float(p[0]))
                 for i, r in enumerate(match.rounds) for t, (pair, p) in enumerate(zip(r.to_json()["moves"],
@@ -110,9 +107,9 @@ def _observe(args) -> int:
     :returns: the exit status, 0.
     :raises CliError: for a file that is not a valid match of the game, or options of play.
     """
-    from ppl_ige.models.cli import CliError, print_json, save_figure
-    from ppl_ige.models.grid_games import PolicyTables, make_game
-    from ppl_ige.models.grid_games.observe import judgments, read_recorded_match
+    from ..common.cli_support import CliError, print_json, save_figure
+    from . import PolicyTables, make_game
+    from .observe import judgments, read_recorded_match
 
     if args.rounds is not None:
         raise CliError("--rounds does not apply with --observe (the file's rounds are judged)")
@@ -124,7 +121,7 @@ def _observe(args) -> int:
     tables = PolicyTables(game, beta=args.beta)
     rows, ws = judgments(tables, recorded, lesion=args.lesion, norm_weight=args.norm_bonus)
     if args.plot:
-        from ppl_ige.models.grid_games.observe_plots import plot_judgments
+        from .observe_plots import plot_judgments
 
         save_figure(plot_judgments, args.plot, rows, title=f"game {args.game}: the observer's judgments")
     if args.json:

@@ -77,3 +77,7 @@ DISCOUNT_NOTE = ("0.9 (ppl_ige.planning.markov_game.MarkovGame.gamma): with beta
                  "evaluation seeds 0.06, 0.60, 0.74, 0.41)")
 """Why the games discount by 0.9. B depends on it most (the full model's joint success on the
 evaluation seeds 0.017, 0.165, 0.201, 0.198 at 0.8, 0.85, 0.9, 0.95; benchmarks/RESULTS.md)."""
+
+MAX_ROUNDS = 10_000
+"""The most rounds ``grid-game`` plays: 3,000 rounds took 0.7 s of play here (beyond the
+planning), so 10,000 are a few seconds and a 10 MB JSON file."""

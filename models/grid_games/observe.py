@@ -178,7 +178,7 @@ def recorded_match_schema() -> dict:
     last, moves after a goal) :func:`parse_recorded_match` checks with the game."""
     from ppl_ige.validation.schema_parts import array, integer, nullable, one_of_values, text, vector
 
-    from .command import MAX_ROUNDS
+    from .constants import MAX_ROUNDS
     from .maps import GAME_KINDS
 
     names = list(dict.fromkeys([*ACTIONS, *(a.lower() for a in ACTIONS)]))

@@ -2,7 +2,7 @@
 P(yellow cooperates) after every move (:func:`~.observe.judgments`).
 
 The function returns the figure, or writes it to ``path`` (the command line uses matplotlib's
-Agg backend through ``ppl_ige.models.cli.save_figure``).
+Agg backend through ``ppl_ige.models.common.cli_support.save_figure``).
 """
 
 from __future__ import annotations

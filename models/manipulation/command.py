@@ -14,7 +14,7 @@ noise (every candidate's skill is learned the same way; EKF likelihood, exact en
 
 from __future__ import annotations
 
-from ..cli import CliError, add_command
+from ..common.cli_support import CliError, add_command
 
 HAND_TASKS = {"toy": ("twirl", "hold"), "adroit": ("reorient", "twirl")}
 """Each hand's skills (``--task``); the first is the default."""
@@ -276,7 +276,7 @@ def run(args) -> int:
         "timing_s": {k: round(v, 3) for k, v in timing.items()},
     }
     if args.json:
-        from ..cli import print_json
+        from ..common.cli_support import print_json
 
         print_json(out)
         return 0

@@ -26,7 +26,7 @@ stream NAME instead (6 channels; needs pylsl). --timing free or fixed applies.
 
 from __future__ import annotations
 
-from ..cli import CliError, add_command
+from ..common.cli_support import CliError, add_command
 from ..common.goal_command import (
     add_inference_options,
     add_reachability_option,
@@ -82,7 +82,7 @@ def _summary(scene, result):
 def run(args) -> int:
     import numpy as np
 
-    from ..cli import print_json, save_figure
+    from ..common.cli_support import print_json, save_figure
     from .scene import ParkingScene
 
     try:

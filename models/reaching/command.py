@@ -49,7 +49,7 @@ scene (iLQG on a grid of table points, built once and kept in the user's cache f
 
 from __future__ import annotations
 
-from ..cli import CliError, add_command, integer_at_least
+from ..common.cli_support import CliError, add_command, integer_at_least
 from ..common.goal_command import (
     add_inference_options,
     add_reachability_option,
@@ -64,10 +64,7 @@ from ..common.goal_command import (
 )
 from ..common.stream import add_stream_option, check_stream_options, run_continuous_stream, run_stream
 from .person_command import add_person_options
-
-MAX_REACH_M = 2.0
-"""Observed hand positions farther than this (in any coordinate) from the hand's start are not a
-reach of this scene."""
+from .records import MAX_REACH_M, check_reach_distance, reach_record
 
 
 def register(subparsers) -> None:
@@ -140,37 +137,6 @@ def _summary(scene, result, n_seen):
     return "\n".join(lines)
 
 
-def reach_record(scene, hand_start, probs, target, timing, timing_summary=None) -> dict:
-    """The ``reach --json`` object: targets, hand_start, dt, frames, observed_frames,
-    true_target, posterior (one row per observed frame), timing (the posterior over the reach's
-    duration and onset, where the model has one) and timing_s."""
-    record = {
-        "targets": scene.targets.tolist(),
-        "hand_start": [float(v) for v in hand_start],
-        "dt": float(scene.body.dt),
-        "frames": int(scene.frames),
-        "observed_frames": int(len(probs)),
-        "true_target": target,
-        "posterior": [[float(p) for p in row] for row in probs],
-        "timing_s": timing,
-    }
-    if timing_summary is not None:
-        record["timing"] = timing_summary
-    return record
-
-
-def check_reach_distance(scene, observed, option: str = "--observations") -> None:
-    """Refuse observed hand positions farther than :data:`MAX_REACH_M` from the hand's start
-    (a file in millimetres, or in another frame), as a :class:`CliError` naming ``option``."""
-    import numpy as np
-
-    seen = observed[np.isfinite(observed).all(-1)]
-    far = np.abs(seen - scene.hand_start()).max()
-    if far > MAX_REACH_M:
-        raise CliError(f"{option}: a hand position {far:.3g} m from the hand's start; the file "
-                       "must hold metres in the scene's frame (millimetres, or another frame?)")
-
-
 def _stream(scene, args) -> int:
     """``reach --stream``: the posterior over targets after each frame as it arrives."""
     if tuple(scene.sites) != ("hand",):
@@ -188,7 +154,9 @@ def _stream(scene, args) -> int:
                            "must be metres in the scene's frame (millimetres, or another frame?)")
 
     if args.goals == "continuous":
-        return run_continuous_stream(scene, args, ("x", "y", "z"), check_row=check_row)
+        from .continuous import scene_atlas
+
+        return run_continuous_stream(scene, args, ("x", "y", "z"), scene_atlas, check_row=check_row)
     return run_stream(scene, args, ("x", "y", "z"), "targets", check_row=check_row)
 
 
@@ -201,7 +169,7 @@ def run(args) -> int:
     import numpy as np
     import torch
 
-    from ..cli import print_json, save_figure
+    from ..common.cli_support import print_json, save_figure
     from .mjcf_command import run_user_model, user_model_scene
     from .person_command import person_scene, run_person
     from .scene import N_TARGETS, ReachingScene, target_index

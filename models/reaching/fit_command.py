@@ -12,7 +12,7 @@ written when the fit fails. ``--json`` prints the fit's record.
 
 from __future__ import annotations
 
-from ..cli import CliError, integer_between, output_file
+from ..common.cli_support import CliError, integer_between, output_file
 from .person_command import add_person_options, parse_up
 
 
@@ -97,7 +97,7 @@ def run(args) -> int:
 
     from ppl_ige.validation.output_files import atomic_output
 
-    from ..cli import print_json
+    from ..common.cli_support import print_json
     from .person_data import PersonDataError, read_demonstrations
     from .person_fit import fit_person
     from .person_scene import RATE_RANGE_HZ

@@ -9,7 +9,7 @@ prints the result (the ``reach`` JSON contract plus ``mjcf``, ``site`` and ``rea
 
 from __future__ import annotations
 
-from ..cli import CliError
+from ..common.cli_support import CliError
 from ..common.goal_command import (
     finite_cell,
     leading_goals,
@@ -20,7 +20,7 @@ from ..common.goal_command import (
     timed_plan_and_infer,
     timing_line,
 )
-from .command import MAX_REACH_M, reach_record
+from .records import MAX_REACH_M, reach_record
 
 # --- a user's MuJoCo model (--mjcf, or a scene file with an "mjcf" key) ---------------------------
 
@@ -191,7 +191,7 @@ def run_user_model(args, scene) -> int:
     import numpy as np
     import torch
 
-    from ..cli import print_json, save_figure
+    from ..common.cli_support import print_json, save_figure
 
     if args.target is not None and args.observations is not None:
         raise CliError("--target and --observations exclude each other "

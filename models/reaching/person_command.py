@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import math
 
-from ..cli import CliError
+from ..common.cli_support import CliError
 
 UP_AXES = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
 PERSON_ONLY = ("units", "rate", "up")
@@ -167,7 +167,7 @@ def read_person_recording(scene, path: str, option: str = "--observations"):
 
 def person_record(scene, placed, result) -> dict:
     """``reach --json``'s object for a person (the reach contract, one posterior column per item)."""
-    from .command import reach_record
+    from .records import reach_record
 
     record = reach_record(
         placed, placed.hand_start(), result["probs"], None, result["timing"], result["timing_summary"]
@@ -186,7 +186,7 @@ def person_record(scene, placed, result) -> dict:
 
 def run_person(args, scene) -> int:
     """``reach`` on a person's recording: read, place, plan every item at every duration, infer."""
-    from ..cli import print_json, save_figure
+    from ..common.cli_support import print_json, save_figure
     from ..common.goal_command import leading_goals, timed_plan_and_infer, timing_line
 
     if args.target is not None or args.duration is not None or args.onset is not None:

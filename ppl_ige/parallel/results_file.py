@@ -9,6 +9,7 @@ which keys are done, so the rerun skips them.
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import json
 import os
@@ -36,8 +37,8 @@ class ResultTable:
     :param keep: with ``resume``, keep only rows whose key is in this set (a long table keeps
         the items its summary table has).
     :raises ValueError: (one line) an existing file without ``resume`` or ``overwrite``, or a
-        file to resume with another header or other options.
-    :raises OSError: the file cannot be written.
+        file to resume with another header or other options; the table or its run record cannot
+        be written (:class:`~ppl_ige.validation.InputFileError`, naming the file).
     """
 
     def __init__(self, path, columns: Iterable[str], key: str, *, run: dict | None = None,
@@ -56,15 +57,38 @@ class ResultTable:
                              "again")
         rows = self._read_existing(keep) if exists and resume else []
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = self.path.with_name(self.path.name + ".tmp")
-        with open(tmp, "w", newline="", encoding="utf-8") as f:
-            w = csv.writer(f)
-            w.writerow(self.columns)
-            w.writerows(rows)
-        os.replace(tmp, self.path)
-        self.run_path.write_text(json.dumps(self.run, indent=2, sort_keys=True) + "\n")
+        self._write_start(rows, fresh=not (exists and resume))
         self._file = open(self.path, "a", newline="", encoding="utf-8")
         self._writer = csv.DictWriter(self._file, fieldnames=self.columns, extrasaction="raise")
+
+    def _write_start(self, rows: list, fresh: bool) -> None:
+        """The run record, then the table's header and kept ``rows``, each written to a temporary
+        file renamed into place (:func:`ppl_ige.validation.output_files.atomic_output`). When the
+        record fails, the files found are left as they were; when the table fails after it, a
+        ``fresh`` start leaves neither file (no header-only table, no stray run record beside
+        another run's table), a resumed one the files it found (the record's options are the
+        ones it already held).
+
+        :raises ppl_ige.validation.InputFileError: a write failed (the message names the file).
+        """
+        from ppl_ige.validation.output_files import atomic_output
+
+        recorded = False
+        try:
+            with atomic_output(self.run_path, "the run record", overwrite=True) as tmp:
+                Path(tmp).write_text(json.dumps(self.run, indent=2, sort_keys=True) + "\n", encoding="utf-8")
+            recorded = True
+            with atomic_output(self.path, "the results table", overwrite=True) as tmp:
+                with open(tmp, "w", newline="", encoding="utf-8") as f:
+                    w = csv.writer(f)
+                    w.writerow(self.columns)
+                    w.writerows(rows)
+        except BaseException:
+            if fresh and recorded:  # the new record beside an old table or none: remove both
+                for left in (self.path, self.run_path):
+                    with contextlib.suppress(OSError):
+                        os.unlink(left)
+            raise
 
     def _read_existing(self, keep) -> list[list[str]]:
         if self.run_path.exists():

@@ -55,6 +55,25 @@ def test_a_files_content_is_never_quoted(p, line, option, where):
     assert line[:12] not in said, said
 
 
+@given(line=SECRET_LINES, where=st.sampled_from(["first line", "subject", "option", "quantity", "rating"]))
+@settings(max_examples=examples(5))
+def test_a_people_file_is_never_quoted(p, line, where):
+    """A people's judgments file whose first line, or one cell of a row under the right header,
+    is a secret-looking line: refused, naming the file and what is wrong, never quoting it."""
+    rows = Path(p["people"]).read_text().splitlines()
+    cells = rows[1].split(",")                  # experiment,scenario,quantity,option,subject,rating
+    column = {"subject": 4, "option": 3, "quantity": 2, "rating": 5}.get(where)
+    if column is not None:
+        cells[column] = line.replace(",", ";")
+    text = [line, *rows[1:]] if column is None else [rows[0], ",".join(cells), *rows[2:]]
+    people = fresh(p, "people.csv")
+    people.write_text("\n".join(text) + "\n")
+    argv = ["food-trucks", "--experiment", "2", "--compare-people", "--people", str(people), "--boot", "1",
+            "--data", str(harness.BTOM_DATA)]
+    said = refused(argv, str(people))
+    assert line[:12] not in said and line[-12:] not in said, said
+
+
 @given(line=SECRET_LINES)
 @settings(max_examples=examples(1))
 def test_a_batch_table_carries_the_error_kind_not_the_content(p, line):
@@ -129,8 +148,36 @@ def test_a_full_disk_names_the_file_and_leaves_nothing(p, monkeypatch):
     assert list(out.parent.iterdir()) == []
 
 
+@pytest.mark.parametrize("failing", [".run.json", ".csv"])
+def test_a_batch_start_that_cannot_be_written_leaves_nothing(p, monkeypatch, failing):
+    """The run record and the header are each written to a temporary file and renamed: a rename
+    that fails (a full disk) leaves no table, no run record and no temporary file, fresh or over
+    an old run's files with --overwrite (which then keep no record of other options)."""
+    import ppl_ige.validation.output_files as output_files
+
+    real = os.replace
+
+    def full(src, dst):
+        if str(dst).endswith(failing):
+            raise OSError(errno.ENOSPC, "No space left on device")
+        return real(src, dst)
+
+    out = fresh(p, "grid.csv")
+    argv = ["sweep", "grid-game", "--games", "A", "--seeds", "0:2", "--out", str(out), "--workers", "0"]
+    monkeypatch.setattr(output_files.os, "replace", full)
+    refused(argv, str(out), "No space left")
+    assert list(out.parent.iterdir()) == []
+    monkeypatch.setattr(output_files.os, "replace", real)
+    assert harness.run(argv).status == 0
+    before = {f.name: f.read_bytes() for f in out.parent.iterdir()}
+    monkeypatch.setattr(output_files.os, "replace", full)
+    refused([*argv[:-2], "--workers", "0", "--seeds", "0:3", "--overwrite"], "No space left")
+    left = {f.name: f.read_bytes() for f in out.parent.iterdir()}
+    assert left == (before if failing == ".run.json" else {}), sorted(left)
+
+
 def test_a_full_disk_under_a_figure_names_it(p, monkeypatch):
-    import ppl_ige.models.cli as cli
+    from ppl_ige.models.common import cli_support as cli
 
     def draw(*args, path, **kwargs):
         Path(path).write_bytes(b"half a figure")
@@ -196,6 +243,67 @@ def test_ctrl_c_on_a_running_command_is_one_line_and_status_130(tmp_path):
     lines = err.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("interrupted: ") and "Traceback" not in err, err
     assert not list(tmp_path.iterdir())
+
+
+START_MARKERS = ("ppl_ige.command_start", "ppl_ige.models.cli", "ppl_ige.models.common.goal_command",
+                 "ppl_ige.models.cli_checks")
+"""Points of ``ppl-ige``'s start-up, in order: the package's first module (the start-up handler in
+place), the command line's module, a family's command module while the parser is built, the
+checks that run just before the command; ``-X importtime`` prints each one's line on stderr the
+moment its import has finished, so the signal lands there however loaded the machine is."""
+
+
+def _interrupted_start(folder: Path, marker: str | None) -> tuple[int, list, list]:
+    """Start ``ppl-ige grid-game A --plot fig.png`` in ``folder`` and send SIGINT at once
+    (``marker`` None) or as soon as the import of ``marker`` has finished; return the exit status,
+    stderr's lines (less ``-X importtime``'s) and the files left in ``folder``."""
+    exe = _ppl_ige()
+    command = [*exe[:1], *(["-X", "importtime"] if marker else []), *exe[1:]] if exe[0] == sys.executable \
+        else ([sys.executable, "-X", "importtime", exe[0]] if marker else exe)
+    env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
+    proc = subprocess.Popen([*command, "grid-game", "A", "--rounds", "3", "--plot", "fig.png"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, cwd=folder, env=env)
+    seen = []
+    try:
+        while marker is not None:
+            line = proc.stderr.readline()
+            seen.append(line)
+            if not line or line.split("|")[-1].strip() == marker:
+                break
+        proc.send_signal(signal.SIGINT)
+        _, rest = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    lines = [line for line in "".join(seen + [rest]).splitlines() if not line.startswith("import time:")]
+    return proc.returncode, lines, sorted(f.name for f in folder.iterdir())
+
+
+@pytest.mark.parametrize("marker", [None, *START_MARKERS])
+def test_ctrl_c_while_starting_is_one_line_and_status_130(tmp_path, marker):
+    """A real SIGINT at each point of start-up: one ``interrupted:`` line and exit 130 (or, when the
+    command finished first, exit 0 and its figure); never a traceback; the figure whole or absent,
+    nothing else left. Sent at once (``marker`` None) it can land before the interpreter has a
+    handler: the process then ends by the signal itself (a shell's status 130), printing nothing."""
+    status, lines, left = _interrupted_start(tmp_path, marker)
+    text = "\n".join(lines)
+    python_own = "Fatal Python error: init_import_site: Failed to import the site module"
+    if marker is None and status == 1 and lines[:1] == [python_own]:
+        # Python's own report, from its site module before the ppl-ige script's first line (the
+        # interpreter's start-up, which no project code reaches: ppl_ige/command_start.py).
+        assert "ppl_ige" not in text, text
+        return
+    assert "Traceback" not in text, text
+    if status == -signal.SIGINT:
+        assert marker is None and lines == [], (marker, text)   # before any handler: nothing printed
+    elif status == 130:
+        assert len(lines) == 1 and lines[0].startswith("interrupted: Ctrl-C: "), text
+    else:
+        assert status == 0 and marker == START_MARKERS[-1], (status, text)
+    assert left in ([], ["fig.png"]), left
+    if left:
+        data = (tmp_path / "fig.png").read_bytes()
+        assert data.startswith(b"\x89PNG") and data.rstrip(b"\x00").endswith(b"IEND\xaeB`\x82"), len(data)
 
 
 def test_ctrl_c_in_a_batch_keeps_the_finished_rows_for_resume(p, monkeypatch):

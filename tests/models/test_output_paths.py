@@ -4,7 +4,8 @@ import os
 
 import pytest
 
-from ppl_ige.models.cli import main, output_file
+from ppl_ige.models.cli import main
+from ppl_ige.models.common.cli_support import output_file
 
 
 def one_line_error(capsys, argv):

@@ -221,7 +221,7 @@ def _write_csv(path, rows):
 
 def _cli(argv):
     """Run ``ppl-ige fit food-trucks`` through the registry's contract (cli.main)."""
-    import ppl_ige.models.cli as cli
+    from ppl_ige.models.common import cli_support as cli
     from ppl_ige.models.btom.fit_command import register_fit_food_trucks
 
     def build():

@@ -12,8 +12,9 @@ import pytest
 
 import ppl_ige as ige
 from ppl_ige.goals.timing import plan_timed, timed_observations, timed_posterior
-from ppl_ige.models.cli import CliError, main
+from ppl_ige.models.cli import main
 from ppl_ige.models.common import stream as S
+from ppl_ige.models.common.cli_support import CliError
 from ppl_ige.models.parking.scene import ParkingScene
 from ppl_ige.models.reaching.scene import ReachingScene
 
