@@ -2,10 +2,16 @@
 
 A new body, task, planner, agent, sensor or goal scene joins the engine by providing the
 attributes and methods below; nothing needs to inherit from anything. The primitives of
-:mod:`ppl_ige.primitives` call them (``plan`` calls a :class:`Planner` with a :class:`Body`
+:mod:`ppl_ige.primitives` call them (``plan`` calls a :class:`Planner` with a :class:`BodyLike`
 and a :class:`Task`; ``act``, ``perceive`` and ``update_belief`` call an :class:`Agent`), and
 the goal-inference program of :mod:`ppl_ige.goals` runs on any :class:`GoalScene`.
-``tests/ppl_ige/test_protocols.py`` holds every shipped implementation to them.
+``tests/ppl_ige/test_protocols.py`` holds every shipped implementation to them, and the engine
+checks them where a user's object enters (:func:`require`): ``goal_model`` its scene, the
+trajectory likelihood its sensor, iLQG its body and task, ``act``/``perceive``/``update_belief``
+their agent. The protocols' names end in ``Like`` where a class of the engine is the shipped
+implementation (:class:`BodyLike` and ``ppl_ige.physics.Body``, :class:`PlanLike` and
+``ppl_ige.planning.Plan``, :class:`SensorLike` and ``ppl_ige.distributions.Sensor``), so no two
+public classes share a name.
 
 Words used the same way everywhere (docs/architecture.md, "Frames and horizons"):
 *horizon* T is a plan's number of control steps; *frames* are the observed states
@@ -16,17 +22,57 @@ may not know (what a hidden spot holds, where the carts are).
 
 from __future__ import annotations
 
+import typing
+import warnings
 from typing import Any, Protocol, runtime_checkable
 
-__all__ = ["Body", "Task", "TrajectoryTask", "Planner", "Plan", "Sensor", "Agent", "GoalScene"]
+__all__ = ["BodyLike", "Task", "TrajectoryTask", "Planner", "PlanLike", "SensorLike", "Agent", "GoalScene",
+           "require"]
+
+_DEPRECATED = {"Body": "BodyLike", "Plan": "PlanLike", "Sensor": "SensorLike"}
+
+
+def __getattr__(name):
+    """The protocols' old names (``Body``, ``Plan``, ``Sensor``), for one release, with a warning."""
+    if name in _DEPRECATED:
+        warnings.warn(f"ppl_ige.protocols.{name} is now ppl_ige.protocols.{_DEPRECATED[name]} (the old "
+                      "name shared a class's); the old name goes in the next release", DeprecationWarning,
+                      stacklevel=2)
+        return globals()[_DEPRECATED[name]]
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+_SATISFIED: set = set()  # (type, protocol) pairs already checked: isinstance on a Protocol costs ~20 µs
+
+
+def require(obj, protocol, where: str):
+    """``obj`` if it has every attribute of ``protocol``, else a one-line ``TypeError`` naming what it
+    lacks (checked once per type of object).
+
+    :param obj: what a user passed.
+    :param protocol: one of this module's protocols.
+    :param where: who asks (for the message).
+    """
+    key = (type(obj), protocol)
+    if key in _SATISFIED:
+        return obj
+    if not isinstance(obj, protocol):
+        names = getattr(protocol, "__protocol_attrs__", None) or typing._get_protocol_attrs(protocol)
+        missing = sorted(n for n in names if not hasattr(obj, n))
+        raise TypeError(f"{where}: a {type(obj).__name__} is not a {protocol.__name__} "
+                        f"(ppl_ige.protocols): it has no {', '.join(missing)}")
+    _SATISFIED.add(key)
+    return obj
 
 
 @runtime_checkable
-class Body(Protocol):
+class BodyLike(Protocol):
     """Something that moves: a MuJoCo model with its start state (:class:`ppl_ige.physics.Body`).
 
     ``nx``, ``nu``: state and control sizes; ``dt``: seconds per control step; ``horizon``:
-    the default planning horizon T; ``start`` (nx,): the state at frame 0.
+    the default planning horizon T; ``start`` (nx,): the state at frame 0; ``default_planner``:
+    the planner ``ige.plan`` uses when none is named, or None (the planning layer picks:
+    iLQG for a MuJoCo body).
     """
 
     nx: int
@@ -34,10 +80,7 @@ class Body(Protocol):
     dt: float
     horizon: int
     start: Any
-
-    @property
-    def default_planner(self) -> "Planner":
-        """The planner ``ige.plan`` uses when none is named."""
+    default_planner: Any
 
     def simulate(self, plan, **options):
         """Roll ``plan`` forward: states (..., T+1, nx) (the ``simulate`` primitive)."""
@@ -88,7 +131,7 @@ class Planner(Protocol):
 
 
 @runtime_checkable
-class Plan(Protocol):
+class PlanLike(Protocol):
     """A trajectory plan: nominal states ``(*b, T+1, nx)`` and controls ``(*b, T, nu)``, feedback gains
     ``(*b, T, nu, nx)`` and the closed loop's linearization ``A`` ``(*b, T, nx, nx)``, ``B``
     ``(*b, T, nx, nu)``; indexing selects goals of the batch."""
@@ -99,12 +142,12 @@ class Plan(Protocol):
     A: Any
     B: Any
 
-    def __getitem__(self, index) -> "Plan":
+    def __getitem__(self, index) -> "PlanLike":
         """The plans of the goals ``index`` selects."""
 
 
 @runtime_checkable
-class Sensor(Protocol):
+class SensorLike(Protocol):
     """An observation model ``y = h(x) + m``, ``m ~ N(0, covariance)``, with ``dim`` = len(y)."""
 
     dim: int

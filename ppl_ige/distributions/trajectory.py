@@ -55,6 +55,7 @@ import torch
 from pyro.distributions import TorchDistribution
 from torch.distributions import constraints
 
+from ..protocols import PlanLike, SensorLike, require
 from .filter import TrajectoryFilter
 from .kalman import covariance_step
 from .precompute import gaussian_log_density, precompute
@@ -156,9 +157,11 @@ class TrajectoryLikelihood(TorchDistribution):
     support = real_or_lost
     has_rsample = False
 
-    def __init__(self, plan, sensor, noise: MotionNoise | None = None, frames: int | None = None,
-                 relinearize: bool = False, store: MutableMapping | None = None, validate_args=None):
+    def __init__(self, plan: PlanLike, sensor: SensorLike, noise: MotionNoise | None = None,
+                 frames: int | None = None, relinearize: bool = False, store: MutableMapping | None = None,
+                 validate_args=None):
         noise = MotionNoise() if noise is None else noise
+        require(sensor, SensorLike, "TrajectoryLikelihood")
         X, A, B, K = _plan_arrays(plan)
         T = A.shape[-3]
         frames = T + 1 if frames is None else int(frames)

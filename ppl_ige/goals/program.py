@@ -14,6 +14,7 @@ import pyro
 from pyro import poutine
 
 from ppl_ige.distributions import TrajectoryLikelihood
+from ppl_ige.protocols import GoalScene, require
 
 __all__ = ["goal_model", "observe_trajectory"]
 
@@ -48,6 +49,7 @@ def goal_model(scene, observed):
     :param observed: (n, m) observed frames (n <= ``scene.frames``; NaN rows: lost).
     :returns: the goal (an index, or the enumerated goals under enumeration).
     """
+    require(scene, GoalScene, "goal_model")
     goal = pyro.sample(scene.goal_name, scene.goal_distribution())
     observe_trajectory(scene.plan(goal), scene.sensor, scene.motion_noise, observed,
                        name=scene.observation_name, frames=scene.frames)

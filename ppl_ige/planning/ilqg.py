@@ -48,6 +48,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..protocols import BodyLike, TrajectoryTask, require
 from .backward import backward_pass
 from .plan import Plan, warn_unfinished_goals
 
@@ -145,7 +146,8 @@ class ILQG:
         return ("ILQG",) + tuple(getattr(self, f.name) for f in dataclasses.fields(self))
 
     # ------------------------------------------------------------------ entry point
-    def __call__(self, body, task, start=None, warm_start=None, horizon=None) -> Plan:
+    def __call__(self, body: BodyLike, task: TrajectoryTask, start=None, warm_start=None,
+                 horizon=None) -> Plan:
         """Plan every goal of ``task`` for ``body``.
 
         :param body: a :class:`~ppl_ige.physics.world.Body`.
@@ -155,6 +157,8 @@ class ILQG:
         :param horizon: T, in control steps (default ``body.horizon``).
         :returns: the :class:`~ppl_ige.planning.plan.Plan`, batch shape ``task.batch_shape``.
         """
+        require(body, BodyLike, "ILQG")
+        require(task, TrajectoryTask, "ILQG")
         task.validate(body)
         batch = tuple(task.batch_shape)
         N = int(np.prod(batch, dtype=int))
@@ -265,14 +269,8 @@ class ILQG:
     def _solve_neighbours(self, body, task, x0, T, idx, timing):
         pts = task.goal_points(idx)
         seed = int(np.argmin(np.linalg.norm(pts - pts.mean(0), axis=1)))
-        first = self._solve(
-            body,
-            task,
-            x0[seed : seed + 1],
-            self._hold_controls(body, x0[seed : seed + 1], T),
-            idx[seed : seed + 1],
-            timing,
-        )
+        one = slice(seed, seed + 1)
+        first = self._solve(body, task, x0[one], self._hold_controls(body, x0[one], T), idx[one], timing)
         rest = np.setdiff1d(idx, [seed])
         U = np.repeat(first[1], len(rest), axis=0)
         second = self._solve(body, task, x0[rest], U, idx[rest], timing)
