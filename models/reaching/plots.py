@@ -20,6 +20,7 @@ __all__ = [
     "plot_sixteen",
     "plot_heatmaps",
     "render_scene",
+    "draw_scene",
     "plot_summary",
 ]
 
@@ -181,18 +182,64 @@ def render_scene(scene, qpos=None, camera="behind", width=640, height=480, highl
         model.site_size[:], model.site_rgba[:] = saved[2], saved[3]
 
 
+def draw_scene(ax, scene, probs=None, qpos=None, highlight=None, view="behind"):
+    """The arm, table and targets drawn with matplotlib from the model's kinematics, no OpenGL needed.
+
+    The shapes are the model's geoms placed by ``mj_kinematics`` and projected orthographically
+    (:func:`~ppl_ige.models.reaching.drawing.draw_body`; ``view="behind"``: from above, as the
+    actor sees the table, the layout of the 4x4 figures); the links are the line through the
+    shoulder, elbow, wrist and hand sites; each target is a dot in its colour, its area growing with
+    its posterior at the last frame of ``probs``, ``highlight`` ringed.
+
+    :param probs: (n, 16) the posterior per frame, or None (targets all one size).
+    :param qpos: joint angles to draw (default the scene's start pose).
+    :returns: the :class:`~ppl_ige.models.reaching.drawing.BodyGeometry` drawn.
+    """
+    from .drawing import draw_body, project
+
+    qpos = scene.start_pose if qpos is None else np.asarray(qpos)
+    geometry = draw_body(ax, scene.body.model, qpos, view, tracked=scene.sites,
+                         skip_sites=lambda name: name.startswith("target_"))
+    uv = project(scene.targets, view)
+    last = np.full(len(uv), 1.0 / len(uv)) if probs is None else np.asarray(probs)[-1]
+    colours = target_colors()
+    ax.scatter(uv[:, 0], uv[:, 1], s=18 + 420 * last, c=colours[: len(uv)], edgecolors="k", linewidths=0.5,
+               zorder=7, label="targets (area: P at the last frame)")
+    for k, (u, v) in enumerate(uv):
+        ax.annotate(str(k), (u, v), textcoords="offset points", xytext=(5, 4), fontsize=6, zorder=8)
+    if highlight is not None:
+        u, v = uv[int(highlight)]
+        ax.scatter([u], [v], s=260, facecolors="none", edgecolors="gold", linewidths=2.0, zorder=8)
+    ax.autoscale_view()
+    ax.axis("off")
+    return geometry
+
+
 def plot_summary(scene, probs, true_target=None, frames=(25, 35, 45), final_qpos=None, path=None,
                  title=None):
-    """The README figure: the rendered scene, P(target) over frames, heatmaps at three frames."""
+    """The README figure: the scene, P(target) over frames, heatmaps at three frames.
+
+    The scene is MuJoCo's render (:func:`render_scene`) where an OpenGL context is; where none is
+    (a headless machine without OSMesa or EGL), the arm at ``final_qpos``, the table and the
+    targets sized by the last frame's posterior are drawn from the kinematics (:func:`draw_scene`)
+    and one line under the figure says how to get the rendered view.
+    """
+    from .drawing import GL_HINT
+
     fig = plt.figure(figsize=(13, 6.6))
     gs = fig.add_gridspec(2, 3, height_ratios=[1.25, 1])
     ax_img = fig.add_subplot(gs[0, 0])
     try:
-        ax_img.imshow(render_scene(scene, qpos=final_qpos, highlight=true_target))
+        image = render_scene(scene, qpos=final_qpos, highlight=true_target)
+    except Exception as e:  # no OpenGL context (NullFunctionError, AttributeError, FatalError...): draw it
+        draw_scene(ax_img, scene, probs, qpos=final_qpos, highlight=true_target)
+        ax_img.set_title("the arm and the 16 targets, from above (mj_kinematics)", fontsize=9)
+        fig.text(0.01, 0.004, f"No OpenGL here ({type(e).__name__}): the arm is drawn from its kinematics; "
+                 f"{GL_HINT}.", fontsize=8, ha="left", va="bottom", color="0.25")
+    else:
+        ax_img.imshow(image)
         ax_img.set_title("the arm, the table and the 16 targets (MuJoCo)", fontsize=9)
-    except Exception as e:  # no OpenGL backend on this machine: say so in the figure
-        ax_img.text(0.5, 0.5, f"rendering unavailable:\n{type(e).__name__}", ha="center", va="center")
-    ax_img.axis("off")
+        ax_img.axis("off")
     ax_p = fig.add_subplot(gs[0, 1:])
     plot_target_posterior(probs, true_target, ax=ax_p, dt=None,
                           title=title or "P(target | hand so far), true target bold")
@@ -201,7 +248,7 @@ def plot_summary(scene, probs, true_target=None, frames=(25, 35, 45), final_qpos
     plot_heatmaps(probs, valid, true_target, axes=heat_axes[: len(valid)])
     for ax in heat_axes[len(valid):]:
         ax.axis("off")
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.025, 1, 1))
     return _finish(fig, path)
 
 
