@@ -139,11 +139,11 @@ def _check(args):
 
 def _toy_skill(args):
     """The toy hand, its candidate goals (shown and as tasks) and the true goal's index."""
-    from ppl_ige.physics.hand import ManipulationBody
+    from ppl_ige.physics.hand import build_hand
 
     from . import model as M
 
-    body = ManipulationBody() if args.horizon is None else ManipulationBody(horizon=args.horizon)
+    body = build_hand() if args.horizon is None else build_hand(horizon=args.horizon)
     candidates, tasks = M.goal_tasks(body, args.task, horizon=body.horizon)
     if args.task == "twirl":
         goal = (1 if args.direction == "ccw" else -1, float(args.angle))
@@ -161,9 +161,9 @@ def _toy_skill(args):
 def _adroit_skill(args):
     """The ADROIT pen, its candidate goals (shown and as tasks) and the true goal's index."""
     try:
-        from ppl_ige.physics.adroit import AdroitBody
+        from ppl_ige.physics.adroit import build_adroit
 
-        body = AdroitBody("pen", horizon=args.horizon)
+        body = build_adroit("pen", horizon=args.horizon)
     except ModuleNotFoundError as e:
         raise CliError(str(e)) from None
     from . import adroit_pen as P
@@ -191,17 +191,8 @@ def _adroit_skill(args):
 def run(args) -> int:
     _check(args)
     import sys
-    import time
-    import warnings
 
-    import numpy as np
-
-    import ppl_ige as ige
-    from ppl_ige.planning.ilqg import ILQG
     from ppl_ige.planning.local_models import LearnedLocalModels
-
-    from .goal_reading import Demonstration, goal_reading, ilqg_demonstrations
-    from .model import DEFAULT_MOTION_NOISE
 
     body, tasks, shown, true, name = (_toy_skill if args.hand == "toy" else _adroit_skill)(args)
     from .adroit_pen import LEARNER_OPTIONS
@@ -214,6 +205,48 @@ def run(args) -> int:
         progress=progress,
         **({} if args.hand == "toy" else LEARNER_OPTIONS),
     )
+    plan, reference, reading, timing = _learn_and_read(args, body, tasks, true, planner)
+    out = _record(args, body, tasks, shown, true, plan, reference, reading, timing)
+    if args.json:
+        from ..common.cli_support import print_json
+
+        print_json(out)
+        return 0
+    costs, posterior = out["costs"], out["goal_inference"]["posterior"]
+    print(
+        f"{args.hand} hand, {name}: {out['rollouts']} rollouts "
+        f"({args.iterations} iterations x {args.samples})"
+    )
+    print("cost by iteration: " + " ".join(f"{c:.3g}" for c in costs))
+    if costs[0] > 0:
+        print(f"learned / initial cost: {costs[-1] / costs[0]:.3f}; iLQG on the true model: {reference:.3g}")
+    print(
+        f"posterior over candidate goals given a demonstration by iLQG (sensor noise {args.sensor_noise} m):"
+    )
+    for i, (c, p) in enumerate(zip(shown, posterior)):
+        print(f"  {'*' if i == true else ' '} {c}: {p:.3f}")
+    print("timing (s): " + ", ".join(f"{k} {v:.2f}" for k, v in timing.items()))
+    return 0
+
+
+def _learn_and_read(args, body, tasks, true, planner):
+    """Learn the true goal's skill, plan it by iLQG on the true model (the reference cost), and
+    read the goal off an iLQG demonstration seen through the tracked sites.
+
+    :returns: the learned plan, the reference cost, the :class:`~.goal_reading.GoalReading` and
+        the wall times (s) of the three steps.
+    """
+    import time
+    import warnings
+
+    import numpy as np
+
+    import ppl_ige as ige
+    from ppl_ige.planning.ilqg import ILQG
+
+    from .goal_reading import Demonstration, goal_reading, ilqg_demonstrations
+    from .model import DEFAULT_MOTION_NOISE
+
     timing = {}
     with ige.handlers.cache():
         t0 = time.perf_counter()
@@ -243,10 +276,15 @@ def run(args) -> int:
             seed=args.seed + 2,
         )[0]
         timing["goal_inference"] = time.perf_counter() - t0
+    return plan, reference, reading, timing
+
+
+def _record(args, body, tasks, shown, true, plan, reference, reading, timing) -> dict:
+    """The command's JSON record (``--json``), also what the summary prints."""
     posterior = [float(p) for p in reading.posterior[0]]
     costs = [float(c) for c in plan.costs]
     history = plan.history[:-1]
-    out = {
+    return {
         "hand": args.hand,
         "task": args.task,
         "goal": shown[true],
@@ -275,22 +313,3 @@ def run(args) -> int:
         },
         "timing_s": {k: round(v, 3) for k, v in timing.items()},
     }
-    if args.json:
-        from ..common.cli_support import print_json
-
-        print_json(out)
-        return 0
-    print(
-        f"{args.hand} hand, {name}: {out['rollouts']} rollouts "
-        f"({args.iterations} iterations x {args.samples})"
-    )
-    print("cost by iteration: " + " ".join(f"{c:.3g}" for c in costs))
-    if costs[0] > 0:
-        print(f"learned / initial cost: {costs[-1] / costs[0]:.3f}; iLQG on the true model: {reference:.3g}")
-    print(
-        f"posterior over candidate goals given a demonstration by iLQG (sensor noise {args.sensor_noise} m):"
-    )
-    for i, (c, p) in enumerate(zip(shown, posterior)):
-        print(f"  {'*' if i == true else ' '} {c}: {p:.3f}")
-    print("timing (s): " + ", ".join(f"{k} {v:.2f}" for k, v in timing.items()))
-    return 0
