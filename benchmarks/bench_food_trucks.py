@@ -19,7 +19,7 @@ import time
 import torch
 
 import ppl_ige as ige
-from ppl_ige.inference import enumerate as enumerate_posterior
+from ppl_ige.inference import enumerate_posterior
 from ppl_ige.models.btom import food_trucks as ft
 from ppl_ige.models.btom.data import load_exp1
 from ppl_ige.threads import torch_threads

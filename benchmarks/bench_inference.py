@@ -28,7 +28,7 @@ import torch
 
 import ppl_ige as ige
 from ppl_ige.goals import goal_model, online_posterior, plan_all_goals, settling_frame, synthetic_observations
-from ppl_ige.inference import enumerate as enumerate_posterior
+from ppl_ige.inference import enumerate_posterior
 from ppl_ige.inference.importance import importance
 from ppl_ige.inference.smc import smc
 from ppl_ige.models.reaching import ReachingScene, target_row_col

@@ -52,7 +52,7 @@ from ppl_ige.goals import (
     synthetic_observations,
 )
 from ppl_ige.goals.timing import TimedTables, plan_timed, timed_goal_model, timed_posterior
-from ppl_ige.inference import enumerate as enumerate_model
+from ppl_ige.inference import enumerate_posterior
 from ppl_ige.models.reaching.experiment import REPORT_ANOVA, anova_row_side, mixed_row_side, run_experiment
 from ppl_ige.models.reaching.minimum_jerk import minimum_jerk_reach
 from ppl_ige.models.reaching.scene import ReachingScene
@@ -313,7 +313,7 @@ def cost(scene, repeats):
                     fns[("timed_posterior (fixed)", g)] = (
                         lambda y=y, timed=timed: timed_posterior(scene, y, timed, fixed=True))
                     fns[("enumerate(timed_goal_model)", g)] = (
-                        lambda y=y, timed=timed: enumerate_model(timed_goal_model, scene, y, timed,
+                        lambda y=y, timed=timed: enumerate_posterior(timed_goal_model, scene, y, timed,
                                                                  max_plate_nesting=0))
                 failed = {}
                 for key, fn in list(fns.items()):          # warm-up; drop what cannot read the recording

@@ -1,4 +1,7 @@
-"""``enumerate``: the exact posterior over a model's discrete latents.
+"""``enumerate_posterior``: the exact posterior over a model's discrete latents.
+
+(Named so as not to shadow the built-in ``enumerate``; the old name ``enumerate`` still imports
+from here and from :mod:`ppl_ige.inference` for one release, with a ``DeprecationWarning``.)
 
 Runs the model under Pyro's parallel enumeration (``config_enumerate`` +
 ``poutine.enum``), so every discrete latent is a tensor dimension and every observed site a
@@ -13,6 +16,8 @@ log-probability tensor over those dimensions. Two ways to contract them:
 """
 
 from __future__ import annotations
+
+import warnings
 
 import pyro
 import torch
@@ -176,7 +181,8 @@ def _general_posterior(model, args, kwargs, trace, latent, observed, max_plate_n
     )
 
 
-def enumerate(model, *args, max_plate_nesting: int | None = None, steps: bool = True, **kwargs) -> Posterior:
+def enumerate_posterior(model, *args, max_plate_nesting: int | None = None, steps: bool = True,
+                        **kwargs) -> Posterior:
     """The exact posterior over all discrete latent sites of ``model(*args, **kwargs)``.
 
     Every latent must be discrete (``enumerate_support``); observed sites are the model's
@@ -193,12 +199,12 @@ def enumerate(model, *args, max_plate_nesting: int | None = None, steps: bool = 
 
     Example::
 
-        post = enumerate(reaching, scene, observed)
+        post = enumerate_posterior(reaching, scene, observed)
         post.probs("goal")          # (16,)
         post.step_probs("goal")     # (120, 16): P(goal | frames 0..t)
     """
     if not callable(model):
-        raise TypeError(f"enumerate: model must be callable, got {type(model).__name__}")
+        raise TypeError(f"enumerate_posterior: model must be callable, got {type(model).__name__}")
     with torch.no_grad():
         if max_plate_nesting is None:
             trace, max_plate_nesting = _enum_trace_finding_plates(model, args, kwargs)
@@ -206,7 +212,22 @@ def enumerate(model, *args, max_plate_nesting: int | None = None, steps: bool = 
             trace = _enum_trace(model, args, kwargs, max_plate_nesting)
     latent, observed = _latent_and_observed(trace)
     if not latent:
-        raise ValueError("enumerate: the model has no discrete latent site to infer")
+        raise ValueError("enumerate_posterior: the model has no discrete latent site to infer")
     if _is_simple(trace, latent):
         return _simple_posterior(trace, latent, observed)
     return _general_posterior(model, args, kwargs, trace, latent, observed, max_plate_nesting, steps)
+
+
+def __getattr__(name):
+    """``enumerate``, the old name of :func:`enumerate_posterior`, for one release, with a warning."""
+    if name == "enumerate":
+        return deprecated_enumerate()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def deprecated_enumerate():
+    """:func:`enumerate_posterior`, after a ``DeprecationWarning`` that names it."""
+    warnings.warn("ppl_ige.inference.enumerate_posterior is now ppl_ige.inference.enumerate_posterior (the old name "
+                  "shadowed the built-in); the old name goes in the next release", DeprecationWarning,
+                  stacklevel=3)
+    return enumerate_posterior

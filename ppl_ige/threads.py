@@ -6,7 +6,7 @@ tensor code many times slower. The library never changes the thread count itself
 that wants one thread says so around its work::
 
     with ppl_ige.threads.torch_threads(1):
-        posterior = enumerate(model, scene, observed)
+        posterior = enumerate_posterior(model, scene, observed)
 """
 
 from __future__ import annotations

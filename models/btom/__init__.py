@@ -10,7 +10,7 @@ run returns). Per experiment: ``trucks_world`` / ``carts_world`` (the world),
 The names below are imported on first use.
 """
 
-from ppl_ige.models.common.lazy import lazy_exports
+from ppl_ige.lazy import lazy_exports
 
 __getattr__, __dir__ = lazy_exports(__name__, {
     "find_data_dir": ".data", "DataNotFound": ".data", "load_exp1": ".data", "load_exp2": ".data",

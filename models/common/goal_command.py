@@ -333,8 +333,7 @@ def timed_posterior_by_method(scene, observed, timed, timing: str, method: str =
 
 def _posterior(model, args, method, particles, seed):
     """The :class:`~ppl_ige.inference.Posterior` of ``model(*args)`` by ``method``."""
-    from ppl_ige.inference import enumerate as enumerate_posterior
-    from ppl_ige.inference import importance, smc
+    from ppl_ige.inference import enumerate_posterior, importance, smc
 
     if method == "enumerate":
         return enumerate_posterior(model, *args, max_plate_nesting=0)

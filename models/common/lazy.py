@@ -1,23 +1,6 @@
-"""Lazy re-exports for a family package (PEP 562), so ``ppl-ige --help`` imports no model."""
+"""The families' lazy package exports: the engine's one mechanism, :func:`ppl_ige.lazy.lazy_exports`
+(this module re-exports it for the code that imports it from here)."""
 
-from __future__ import annotations
+from ppl_ige.lazy import lazy_exports
 
-import importlib
-
-
-def lazy_exports(package: str, exports: dict[str, str]):
-    """``(__getattr__, __dir__)`` for a package whose public names live in its submodules.
-
-    :param package: the package's ``__name__``.
-    :param exports: public name -> the submodule (relative, e.g. ``".model"``) that defines it.
-    """
-
-    def __getattr__(name):
-        if name in exports:
-            return getattr(importlib.import_module(exports[name], package), name)
-        raise AttributeError(f"module {package!r} has no attribute {name!r}")
-
-    def __dir__():
-        return sorted(exports)
-
-    return __getattr__, __dir__
+__all__ = ["lazy_exports"]

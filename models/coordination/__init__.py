@@ -4,7 +4,7 @@
 infers of the other (its object and its state) from its hand.
 """
 
-from ppl_ige.models.common.lazy import lazy_exports
+from ppl_ige.lazy import lazy_exports
 
 _MODEL = ("CoordinationScene", "CoordinationRun", "coordinate", "scene_from_dict")
 _OBSERVER = ("OtherArm", "infer_other", "plan_other", "estimate_other")

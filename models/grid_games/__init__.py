@@ -27,7 +27,7 @@ There is no process-wide state: plans and tables live in the stores and
 :class:`PolicyTables` objects the caller creates and passes.
 """
 
-from ppl_ige.models.common.lazy import lazy_exports
+from ppl_ige.lazy import lazy_exports
 
 __all__ = [
     "MAPS", "GAME_KINDS", "LESIONS", "make_game", "ByIntention", "planners", "intention_model",

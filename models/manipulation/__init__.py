@@ -8,7 +8,7 @@ pieces (:mod:`ppl_ige.physics.hand`, :mod:`ppl_ige.physics.adroit`, :mod:`ppl_ig
 :mod:`ppl_ige.planning.plans`), re-exported here.
 """
 
-from ppl_ige.models.common.lazy import lazy_exports
+from ppl_ige.lazy import lazy_exports
 
 _MODEL = (
     "twirl_task", "hold_task", "twirl_candidates", "hold_candidates", "HOLD_POSES", "goal_tasks",

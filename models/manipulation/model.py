@@ -287,7 +287,7 @@ def infer_goal(body, tasks, planner, sensor, observed, noise: MotionNoise = DEFA
     :returns: a :class:`ppl_ige.inference.Posterior` with ``probs("goal")`` (K,) and
         ``step_probs("goal")`` (n, K).
     """
-    from ppl_ige.inference import enumerate as enumerate_posterior
+    from ppl_ige.inference import enumerate_posterior
 
     scene = SkillGoals(body, tasks, planner, sensor, noise, prior)
     return enumerate_posterior(goal_model, scene, observed, max_plate_nesting=0)

@@ -4,7 +4,7 @@
 program, :func:`ppl_ige.goals.goal_model`: the reaching program with a car for a body.
 """
 
-from ppl_ige.models.common.lazy import lazy_exports
+from ppl_ige.lazy import lazy_exports
 
 __all__ = ["ParkingScene", "ParkingCosts", "ParkTask"]
 

@@ -9,7 +9,7 @@ after every frame. :mod:`.experiment` runs the report's experiment, :mod:`.conti
 the programs with a target anywhere on the table and with an unknown sensor noise.
 """
 
-from ppl_ige.models.common.lazy import lazy_exports
+from ppl_ige.lazy import lazy_exports
 
 __all__ = [
     "ReachingScene", "target_index", "target_row_col", "report_number", "N_ROWS", "N_COLS", "N_TARGETS",

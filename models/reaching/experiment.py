@@ -73,7 +73,7 @@ def run_experiment(scene: ReachingScene, reaches_per_target: int = 5, seed: int 
         timed_observations,
         timed_posterior,
     )
-    from ppl_ige.inference import enumerate as enumerate_model
+    from ppl_ige.inference import enumerate_posterior as enumerate_model
 
     if method not in ("enumerate", "online"):
         raise ValueError(f"run_experiment: method must be 'enumerate' or 'online', got {method!r}")

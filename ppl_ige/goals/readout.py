@@ -6,7 +6,7 @@ import numpy as np
 import torch
 
 from ppl_ige.distributions import TrajectoryLikelihood
-from ppl_ige.inference import enumerate as enumerate_posterior
+from ppl_ige.inference import enumerate_posterior
 
 from .program import goal_model
 
@@ -19,7 +19,7 @@ def plan_all_goals(scene):
 
 
 def enumerated_posterior(scene, observed) -> torch.Tensor:
-    """``P(goal | frames 0..t)`` for every observed frame t, by ``ppl_ige.inference.enumerate``
+    """``P(goal | frames 0..t)`` for every observed frame t, by ``ppl_ige.inference.enumerate_posterior``
     of :func:`~ppl_ige.goals.goal_model`, shape (n, K)."""
     post = enumerate_posterior(goal_model, scene, observed, max_plate_nesting=0)
     return post.step_probs(scene.goal_name)

@@ -59,8 +59,8 @@ class CacheMessenger(Messenger):
     is outside. The store is a plain dict (``.store``) that may be shared between handlers::
 
         with ige.handlers.cache() as c:
-            posterior = enumerate(reaching, scene, frames)   # plans 16 targets
-            posterior = enumerate(reaching, scene, frames)   # reuses them
+            posterior = enumerate_posterior(reaching, scene, frames)   # plans 16 targets
+            posterior = enumerate_posterior(reaching, scene, frames)   # reuses them
         c.counts["plan"]                                     # -> {"hits": 1, "misses": 1}
 
     ``hits`` and ``misses`` count every memoized call; ``counts`` splits them by type.

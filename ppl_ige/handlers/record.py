@@ -14,7 +14,7 @@ class RecordMessenger(Messenger):
     ::
 
         with ige.handlers.record() as rec:
-            enumerate(reaching, scene, frames)
+            enumerate_posterior(reaching, scene, frames)
         plans = rec.values("plan")
 
     :param types: message types to keep (default: every row of :mod:`ppl_ige.primitive_table`).

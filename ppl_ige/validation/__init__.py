@@ -15,6 +15,7 @@ before any work starts (docs/architecture.md, "Validation").
   the ``ppl-ige`` command reports as one line and exit status 2.
 """
 
+from ..lazy import lazy_exports
 from .errors import InputFileError, LimitError
 
 _WHERE = {
@@ -42,11 +43,6 @@ _WHERE = {
 __all__ = ["InputFileError", "LimitError", *_WHERE]
 
 
-def __getattr__(name):
-    """The readers on first use, so importing the errors (as the ``ppl-ige`` parser does) does not
-    import numpy and jsonschema."""
-    if name in _WHERE:
-        import importlib
-
-        return getattr(importlib.import_module(f".{_WHERE[name]}", __name__), name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+# the readers on first use, so importing the errors (as the ``ppl-ige`` parser does) does not import
+# numpy and jsonschema
+__getattr__, __dir__ = lazy_exports(__name__, {name: f".{module}" for name, module in _WHERE.items()})

@@ -9,8 +9,7 @@ import pytest
 import torch
 from pyro import poutine
 
-from ppl_ige.inference import Posterior
-from ppl_ige.inference import enumerate as enumerate_posterior
+from ppl_ige.inference import Posterior, enumerate_posterior
 
 PRIOR = torch.tensor([0.2, 0.3, 0.5])
 MU = torch.tensor([-1.0, 0.0, 1.0])

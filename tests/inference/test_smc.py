@@ -7,7 +7,7 @@ import pyro.distributions as dist
 import pytest
 import torch
 
-from ppl_ige.inference import enumerate as enumerate_posterior
+from ppl_ige.inference import enumerate_posterior
 from ppl_ige.inference.resampling import effective_sample_size, log_mean_exp, systematic_resample
 from ppl_ige.inference.smc import smc, steps_model
 from tests.inference.particle_toys import (

@@ -15,7 +15,7 @@ import pytest
 import torch
 
 import ppl_ige as ige
-from ppl_ige.inference import enumerate as enumerate_posterior
+from ppl_ige.inference import enumerate_posterior
 from ppl_ige.models.btom import food_carts as fc
 from ppl_ige.models.btom.data import DataNotFound, load_exp2
 from ppl_ige.models.btom.lesions import lesion

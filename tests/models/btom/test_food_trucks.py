@@ -10,7 +10,7 @@ import pytest
 import torch
 
 import ppl_ige as ige
-from ppl_ige.inference import enumerate as enumerate_posterior
+from ppl_ige.inference import enumerate_posterior
 from ppl_ige.models.btom import food_trucks as ft
 from ppl_ige.models.btom.data import load_exp1
 from ppl_ige.models.btom.lesions import lesion

@@ -4,7 +4,7 @@ import torch
 
 import ppl_ige as ige
 from ppl_ige.goals import goal_model, synthetic_observations
-from ppl_ige.inference import enumerate as enumerate_posterior
+from ppl_ige.inference import enumerate_posterior
 from ppl_ige.inference.importance import importance
 from ppl_ige.inference.smc import smc
 from ppl_ige.models.door_room import DoorRoom, build_room, door_task

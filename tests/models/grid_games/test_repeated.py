@@ -6,7 +6,7 @@ import itertools
 import numpy as np
 import pytest
 
-from ppl_ige.inference import enumerate as enumerate_posterior
+from ppl_ige.inference import enumerate_posterior
 from ppl_ige.models import grid_games as gg
 from ppl_ige.models.grid_games.repeated import Reciprocity, RoundPolicies, filter_match, repeated_play_model
 

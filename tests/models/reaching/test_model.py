@@ -10,7 +10,7 @@ import torch
 
 import ppl_ige as ige
 from ppl_ige import goals as G
-from ppl_ige.inference import enumerate as enumerate_posterior
+from ppl_ige.inference import enumerate_posterior
 from ppl_ige.models import reaching as R
 
 FRAMES = 60  # a shorter reach than the built-in 120 frames keeps the tests fast

@@ -28,8 +28,7 @@ from ppl_ige.goals.timing import (
     timed_scores,
     timing_summary,
 )
-from ppl_ige.inference import enumerate as enumerate_model
-from ppl_ige.inference import smc
+from ppl_ige.inference import enumerate_posterior, smc
 from ppl_ige.models.reaching.minimum_jerk import minimum_jerk_path, minimum_jerk_reach
 from ppl_ige.models.reaching.scene import ReachingScene
 from ppl_ige.threads import torch_threads
@@ -136,7 +135,7 @@ def test_enumeration_over_the_grid_equals_a_brute_force_sum(scene, timed, lost):
     np.testing.assert_allclose(ll, brute, rtol=0, atol=1e-7)
     post = timed_posterior(scene, y, timed)
     np.testing.assert_allclose(post.goal.numpy(), brute_force_goal_posterior(scene, timed, brute), atol=1e-9)
-    pyro_post = enumerate_model(timed_goal_model, scene, y, timed, max_plate_nesting=0)
+    pyro_post = enumerate_posterior(timed_goal_model, scene, y, timed, max_plate_nesting=0)
     np.testing.assert_allclose(pyro_post.step_probs("goal").numpy(), post.goal.numpy(), atol=1e-9)
     np.testing.assert_allclose(pyro_post.step_probs("duration").numpy(), post.duration.numpy(), atol=1e-9)
     np.testing.assert_allclose(pyro_post.step_probs("onset").numpy(), post.onset.numpy(), atol=1e-9)
@@ -147,7 +146,7 @@ def test_the_lesion_is_the_program_with_the_timing_fixed(scene, timed, grid):
     y = timed_observations(
         scene, timed, goal=3, duration_index=grid.fixed_index, onset=0, frames=FRAMES, seed=1
     )
-    lesion = enumerate_model(fixed_timing(grid, timed_goal_model), scene, y, timed, max_plate_nesting=0)
+    lesion = enumerate_posterior(fixed_timing(grid, timed_goal_model), scene, y, timed, max_plate_nesting=0)
     fast = timed_posterior(scene, y, timed, fixed=True)
     assert lesion.step_probs("goal").shape == (FRAMES, 16)
     np.testing.assert_allclose(lesion.step_probs("goal").numpy(), fast.goal.numpy(), atol=1e-9)

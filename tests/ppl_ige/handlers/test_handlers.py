@@ -10,7 +10,7 @@ from pyro import poutine
 
 import ppl_ige as ige
 from ppl_ige.handlers import fingerprint
-from ppl_ige.inference import enumerate as enumerate_posterior
+from ppl_ige.inference import enumerate_posterior
 
 MEANS = torch.tensor([-1.0, 0.0, 2.0])
 

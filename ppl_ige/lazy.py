@@ -1,0 +1,35 @@
+"""The one way a package of the engine or of the models loads its public names on first use (PEP 562).
+
+A package's ``__init__`` maps each public name to the submodule that defines it and sets
+``__getattr__, __dir__ = lazy_exports(__name__, exports)``: importing the package then imports
+none of its submodules, so ``ppl-ige --help`` loads no model and importing
+``ppl_ige.validation``'s errors loads neither numpy nor jsonschema.
+"""
+
+from __future__ import annotations
+
+import importlib
+import sys
+
+__all__ = ["lazy_exports"]
+
+
+def lazy_exports(package: str, exports: dict[str, str]):
+    """``(__getattr__, __dir__)`` for a package whose public names live in its submodules.
+
+    :param package: the package's ``__name__``.
+    :param exports: public name -> the submodule (relative, e.g. ``".model"``) that defines it; a
+        name mapped to its own submodule (``"handlers": ".handlers"``) is that submodule.
+    """
+
+    def __getattr__(name):
+        if name in exports:
+            target = exports[name]
+            module = importlib.import_module(target, package)
+            return module if target == f".{name}" else getattr(module, name)
+        raise AttributeError(f"module {package!r} has no attribute {name!r}")
+
+    def __dir__():
+        return sorted(set(vars(sys.modules[package])) | set(exports))
+
+    return __getattr__, __dir__
