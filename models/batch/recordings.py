@@ -67,8 +67,10 @@ first), whose plans are each recording's own, so a run shares none."""
 def plan_store(description: tuple[str, str], timing: str | None = None) -> dict:
     """The cache store of a scene's plans to every goal and their EKF precomputation; with
     ``timing`` (``"free"`` or ``"fixed"``, the scene kinds of :data:`TIMED_KINDS`), the timed
-    model's plans instead, ``{"timed": TimedPlans}``, with the filter's tables for the longest
-    recording.
+    model's plans instead, ``{"timed": TimedPlans}``, without the filter's tables: those are
+    built where the plans are used, once per process, by the first :func:`score_recording`
+    (0.3 s for the built-in scene's 672 hypotheses at 251 frames, against 111 MB to pickle and
+    send to every worker; the plans alone are 20 MB).
 
     The precomputation (the filter's gains and predicted covariances, independent of what is
     observed) is made by scoring one frame at the start pose, or by building the timed tables;
@@ -87,12 +89,8 @@ def plan_store(description: tuple[str, str], timing: str | None = None) -> dict:
     if timing is not None:
         from ppl_ige.goals.timing import plan_timed
 
-        from ..common.goal_command import max_recording_frames
-
         with ige.handlers.cache():
             timed = plan_timed(scene, scene.timing_grid())
-        timed.tables(scene.sensor, scene.motion_noise, max_recording_frames(scene))
-        timed.table_builds = 0
         return {"timed": timed}
     with ige.handlers.cache() as c:
         plans = plan_all_goals(scene)
@@ -115,7 +113,8 @@ def score_recording(description: tuple[str, str], path: str, plans: dict, *, see
         recording may then run to 2.5 s.
     :returns: ``{"probs": (n, K) float64, "frames_seen": int, "cache": the cache's counts by
         type}`` (a plan computed here, not read from ``plans``, shows as a miss; with ``timing``,
-        ``{"timed_tables": {"built": n}}``, 0 when the shared tables served).
+        ``{"timed_tables": {"built": n}}``: 1 for the first recording a process scores, which
+        builds the filter's tables for the longest recording, 0 after).
     :raises ppl_ige.models.common.cli_support.CliError: a file that cannot be read as a recording of
         the scene.
     """
@@ -147,6 +146,7 @@ def score_recording(description: tuple[str, str], path: str, plans: dict, *, see
     if timing is not None:
         timed = plans["timed"]
         before = timed.table_builds
+        timed.tables(scene.sensor, scene.motion_noise, max_recording_frames(scene))   # once per process
         post = timed_posterior_by_method(scene, observed, timed, timing, method, particles, seed)
         probs = post.step_probs(scene.goal_name).numpy().astype(np.float64)
         return {"probs": probs / probs.sum(-1, keepdims=True),

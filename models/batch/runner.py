@@ -19,6 +19,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 from ..common.cli_support import CliError, Interrupted, add_overwrite_option, integer_at_least, output_file
+from .placement import decides_itself, map_placed
 
 __all__ = ["add_run_options", "Table", "run_items"]
 
@@ -34,8 +35,9 @@ def add_run_options(p, out_help: str) -> None:
                    help="a running Dask scheduler, e.g. tcp://10.0.0.5:8786 (default "
                         "$DASK_SCHEDULER_ADDRESS, else an embedded local cluster)")
     p.add_argument("--workers", type=integer_at_least(0), metavar="N",
-                   help="worker processes of the embedded cluster (default one per core; 0: run in this "
-                        "process, without Dask)")
+                   help="worker processes of the embedded cluster (default: one per core when the work "
+                        "pays for their start, measured on the first items, else this process; 0: run in "
+                        "this process, without Dask)")
     p.add_argument("--chunk", type=integer_at_least(1), default=1, metavar="N",
                    help="items per Dask task (default 1); Dask costs milliseconds a task, so short "
                         "items run faster in chunks of tens")
@@ -176,8 +178,9 @@ def run_items(args, command: str, work: Callable, items: Sequence, keys: Sequenc
     run = {"command": command, **run}
     errors = []
     t0 = time.perf_counter()
+    placed = decides_itself(args)        # no place named: measure, then this process or a cluster
     with ExitStack() as stack:
-        cluster = _client(args)          # reached before any file is made: a failure leaves none
+        cluster = None if placed else _client(args)   # reached before any file is made: a failure leaves none
         try:
             client = stack.enter_context(cluster) if cluster is not None else None
         except (ConnectionError, ValueError, OSError) as e:
@@ -199,8 +202,15 @@ def run_items(args, command: str, work: Callable, items: Sequence, keys: Sequenc
                     _write(side, long.rows(result), long.path, "--per-frame")
                 _write(main, table.rows(result), table.path, "--out")
 
-            map_items(work, [it for it, _ in todo], keys=[k for _, k in todo], seed=args.seed, client=client,
-                      kwargs=kwargs, on_result=write, progress=None, desc=desc, chunk=args.chunk)
+            if placed:
+                client = map_placed(work, [it for it, _ in todo], [k for _, k in todo], stack=stack,
+                                    seed=args.seed, kwargs=kwargs or {}, on_result=write, desc=desc,
+                                    chunk=args.chunk, command=command)
+                where = describe(client)
+            else:
+                map_items(work, [it for it, _ in todo], keys=[k for _, k in todo], seed=args.seed,
+                          client=client, kwargs=kwargs, on_result=write, progress=None, desc=desc,
+                          chunk=args.chunk)
         except BaseException as e:
             _left_after_failure(stack, table, long, main, e)
             raise
