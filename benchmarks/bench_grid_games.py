@@ -59,7 +59,7 @@ def timings(rounds: int) -> None:
         game = gg.make_game(name)
         cells = [best_of(f) for f in (lambda: joint_q(game, 0.5), lambda: joint_q(game, gg.W_GRID),
                                       lambda: LevelKPlanner(k=1)(game, PlayerTask(0)))]
-        print(f"{name:>4} {game.n_states:>6} " + " ".join("{:.4f}/{:.4f}/{:.4f}".format(*c) for c in cells))
+        print(f"{name:>4} {game.num_states:>6} " + " ".join("{:.4f}/{:.4f}/{:.4f}".format(*c) for c in cells))
     cold = [best_of(lambda s=s: gg.play_match("D", rounds, seed=s), repeat=1)[0] for s in range(5)]
     tables_d = gg.PolicyTables(gg.make_game("D"), K.BETA, K.LEVEL_K)
     warm = [best_of(lambda s=s: gg.play_match("D", rounds, seed=s, tables=tables_d), repeat=1)[0]

@@ -104,7 +104,7 @@ class BeliefSupport:
 
         :param world: an int.
         """
-        target = torch.nn.functional.one_hot(torch.tensor(world), self.grid.n_worlds).double()
+        target = torch.nn.functional.one_hot(torch.tensor(world), self.grid.num_worlds).double()
         hits = ((self.points - target).abs().amax(-1) < 1e-12).nonzero()
         return int(hits[-1])
 
@@ -128,7 +128,8 @@ class BeliefSupport:
 
 
 class GridBeliefAgent:
-    """An agent in layout ``layout`` of a planned grid POMDP (module docstring).
+    """An agent in layout ``layout`` of a planned grid POMDP (module docstring): an
+    :class:`~ppl_ige.protocols.Agent`, as the food carts' agent is.
 
     :param plan: the :class:`BeliefPlan`.
     :param layout: which of its L layouts.
@@ -159,7 +160,7 @@ class GridBeliefAgent:
         """
         belief = torch.as_tensor(belief, dtype=torch.long)
         cell, world = torch.as_tensor(state, dtype=torch.long), torch.as_tensor(world, dtype=torch.long)
-        W = self.support.grid.n_worlds
+        W = self.support.grid.num_worlds
         pairs, pair_at = torch.unique(cell * W + world, return_inverse=True)
         beliefs, belief_at = torch.unique(belief, return_inverse=True)
         q = self.plan.q_by_cell[self.layout].index_select(0, pairs // W)                # (U, G, A, D)

@@ -26,8 +26,8 @@ import typing
 import warnings
 from typing import Any, Protocol, runtime_checkable
 
-__all__ = ["BodyLike", "Task", "TrajectoryTask", "Planner", "PlanLike", "SensorLike", "Agent", "GoalScene",
-           "require"]
+__all__ = ["BodyLike", "Task", "TrajectoryTask", "Planner", "PlanLike", "SensorLike", "Agent", "POMDP",
+           "GoalScene", "require"]
 
 _DEPRECATED = {"Body": "BodyLike", "Plan": "PlanLike", "Sensor": "SensorLike"}
 
@@ -162,7 +162,9 @@ class SensorLike(Protocol):
 
 @runtime_checkable
 class Agent(Protocol):
-    """A discrete agent with beliefs: what ``act``, ``perceive`` and ``update_belief`` call.
+    """A discrete agent with beliefs: what ``act``, ``perceive`` and ``update_belief`` call (the
+    grid agent :class:`ppl_ige.agents.GridBeliefAgent` of the food trucks and the food carts'
+    ``CartAgent``).
 
     Each method returns a distribution that a model feeds to ``pyro.sample``, and broadcasts
     over leading batch dimensions of ``belief`` and ``world`` (enumerated latents).
@@ -177,6 +179,39 @@ class Agent(Protocol):
 
     def belief_transition(self, belief, state, world):
         """The distribution of the agent's next belief, its unseen percept summed out."""
+
+
+@runtime_checkable
+class POMDP(Protocol):
+    """A POMDP with a fully observed state, a hidden world fixed for the episode, deterministic
+    moves and a percept on arrival (a mixed-observability POMDP, Ong et al. 2010): the one
+    interface of the engine's two belief planners. The food trucks' :class:`~ppl_ige.planning.pomdp.GridPOMDP`
+    (belief-grid value iteration, leading layout axis ``L``) and the food carts'
+    :class:`~ppl_ige.planning.reachable_beliefs.DeterministicPOMDP` (exact value iteration over the
+    reachable beliefs) both implement it.
+
+    ``num_states`` S, ``num_actions`` A, ``num_worlds`` W, ``num_percepts`` O; ``next_state``
+    ``(..., S, A, W)`` long, the state after action a in state s in world w; ``percept_probs``
+    ``(..., S, W, O)``, P(percept o | arriving in s, world w).
+    """
+
+    @property
+    def num_states(self) -> int: ...
+
+    @property
+    def num_actions(self) -> int: ...
+
+    @property
+    def num_worlds(self) -> int: ...
+
+    @property
+    def num_percepts(self) -> int: ...
+
+    @property
+    def next_state(self): ...
+
+    @property
+    def percept_probs(self): ...
 
 
 @runtime_checkable

@@ -177,10 +177,10 @@ def expected_points(tables: PolicyTables, intentions, w: float = 0.5) -> np.ndar
     game = tables.game
     coop = tables.cooperate(w)
     acting = [coop[i] if intentions[i] else tables.compete[i] for i in (0, 1)]          # (S, 5) each
-    joint = (acting[0][:, :, None] * acting[1][:, None, :]).reshape(game.n_states, -1)  # (S, 25)
+    joint = (acting[0][:, :, None] * acting[1][:, None, :]).reshape(game.num_states, -1)  # (S, 25)
     reward = np.einsum("sa,sap->sp", joint, game.reward.numpy())                         # (S, 2)
     move = np.einsum("sa,sat->st", joint, game.transition.numpy())                       # (S, S)
-    value = np.zeros((game.n_states, 2))
+    value = np.zeros((game.num_states, 2))
     for _ in range(game.max_moves):
         value = reward + move @ value
     return value[game.start_state]

@@ -131,7 +131,7 @@ class LearnedAcrossRounds:
     def __init__(self, tables: PolicyTables, norm_weight: float, bargain: bool):
         self.tables, self.norm_weight, self.bargain = tables, norm_weight, bargain
         self.log_weight = np.zeros(len(W_GRID))
-        self.norm_counts = np.zeros((tables.game.n_states, N_JOINT)) if norm_weight else None
+        self.norm_counts = np.zeros((tables.game.num_states, N_JOINT)) if norm_weight else None
 
     def round_policies(self) -> tuple[float, RoundPolicies]:
         """The next round's grid weight and the policies it is played with."""

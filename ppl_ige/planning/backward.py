@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..linalg import symmetrized
 from .box_qp import box_qp
 
 __all__ = ["backward_pass", "riccati_sweep", "augmented_dynamics", "augmented_costs"]
@@ -163,7 +164,5 @@ def riccati_sweep(F, lH, V, reg_uu=None, reg_ux=None, check=True, bounds=None, s
                 M[out, na:, nx] = k_box
         Kk[:, t] = M[:, na:, :]
         Qu_uu[:, t] = H[:, na:, nx:]
-        V = MT @ H @ M
-        V += np.swapaxes(V, -1, -2)
-        V *= 0.5  # symmetrized in place (the same numbers as ppl_ige.linalg.symmetrized)
+        V = symmetrized(MT @ H @ M)
     return Kk, Qu_uu, ok

@@ -24,28 +24,33 @@ from dataclasses import dataclass
 
 import torch
 
+from ..deprecation import renamed
+
 __all__ = ["BeliefGrid"]
 
 
 @dataclass(frozen=True)
 class BeliefGrid:
-    """The belief grid over ``n_worlds`` worlds with ``resolution + 1`` points per edge."""
+    """The belief grid over ``num_worlds`` worlds with ``resolution + 1`` points per edge
+    (``n_worlds``, ``n_points``: the old names, deprecated)."""
 
-    n_worlds: int
+    num_worlds: int
     resolution: int
+    n_worlds = renamed("num_worlds")
+    n_points = renamed("num_points")
 
     def __post_init__(self):
-        if self.n_worlds < 2 or self.resolution < 1:
-            raise ValueError(f"BeliefGrid needs n_worlds >= 2 and resolution >= 1, got "
-                             f"{self.n_worlds}, {self.resolution}")
+        if self.num_worlds < 2 or self.resolution < 1:
+            raise ValueError(f"BeliefGrid needs num_worlds >= 2 and resolution >= 1, got "
+                             f"{self.num_worlds}, {self.resolution}")
 
     def cache_key(self):
-        return ("BeliefGrid", self.n_worlds, self.resolution)
+        return ("BeliefGrid", self.num_worlds, self.resolution)
 
     @property
     def lovejoy_points(self) -> torch.Tensor:
         """(P, n) integer Lovejoy coordinates of the grid points (x_1 = k ≥ x_2 ≥ ... ≥ x_n ≥ 0)."""
-        k, n = self.resolution, self.n_worlds
+        k, n = self.resolution, self.num_worlds
         rows = [(k,) + tail for tail in itertools.product(range(k, -1, -1), repeat=n - 1)
                 if all(a >= b for a, b in zip((k,) + tail, tail))]
         return torch.tensor(rows, dtype=torch.long)
@@ -56,7 +61,8 @@ class BeliefGrid:
         return self._to_belief(self.lovejoy_points.double())
 
     @property
-    def n_points(self) -> int:
+    def num_points(self) -> int:
+        """P, the number of grid points."""
         return self.lovejoy_points.shape[0]
 
     def _to_belief(self, x: torch.Tensor) -> torch.Tensor:
@@ -64,14 +70,14 @@ class BeliefGrid:
         return (x - nxt) / self.resolution
 
     def _index_table(self) -> torch.Tensor:
-        k, n = self.resolution, self.n_worlds
+        k, n = self.resolution, self.num_worlds
         table = torch.full(((k + 1) ** (n - 1),), -1, dtype=torch.long)
-        table[self._radix(self.lovejoy_points)] = torch.arange(self.n_points)
+        table[self._radix(self.lovejoy_points)] = torch.arange(self.num_points)
         return table
 
     def _radix(self, x: torch.Tensor) -> torch.Tensor:
         base = self.resolution + 1
-        weights = base ** torch.arange(self.n_worlds - 1, dtype=torch.long)
+        weights = base ** torch.arange(self.num_worlds - 1, dtype=torch.long)
         return (x[..., 1:] * weights).sum(-1)
 
     def barycentric(self, beliefs: torch.Tensor, tol: float = 1e-9):
@@ -82,10 +88,10 @@ class BeliefGrid:
             weights (non-negative, summing to 1; Σ weight · points[index] = belief).
         """
         b = torch.as_tensor(beliefs, dtype=torch.float64)
-        if b.shape[-1] != self.n_worlds:
-            raise ValueError(f"beliefs must have {self.n_worlds} entries in the last dimension, "
+        if b.shape[-1] != self.num_worlds:
+            raise ValueError(f"beliefs must have {self.num_worlds} entries in the last dimension, "
                              f"got shape {tuple(b.shape)}")
-        k, n = self.resolution, self.n_worlds
+        k, n = self.resolution, self.num_worlds
         x = k * b.flip(-1).cumsum(-1).flip(-1)
         x[..., 0] = k
         base = torch.floor(x + tol).clamp(0, k)
@@ -114,7 +120,7 @@ class BeliefGrid:
 
     def interpolation_matrix(self, beliefs: torch.Tensor) -> torch.Tensor:
         """(N, P) dense weights: row i interpolates a grid function at ``beliefs[i]``."""
-        index, w = self.barycentric(torch.as_tensor(beliefs).reshape(-1, self.n_worlds))
-        out = torch.zeros(index.shape[0], self.n_points, dtype=torch.float64)
+        index, w = self.barycentric(torch.as_tensor(beliefs).reshape(-1, self.num_worlds))
+        out = torch.zeros(index.shape[0], self.num_points, dtype=torch.float64)
         out.scatter_add_(1, index, w)
         return out

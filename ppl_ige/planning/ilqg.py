@@ -198,16 +198,7 @@ class ILQG:
         reached = np.ones(N, bool) if tolerance is None else err <= tolerance
         conv = conv & reached
         t1 = time.perf_counter()
-        A, B = body.linearize(X, U, self.final_derivative_skip, self.threads, self.fd_eps)
-        lx, lu, lxx, luu, lux = task.derivatives(body, X, U, idx)
-        check = not getattr(task, "gauss_newton", False)
-        box = self._step_bounds(body, U)
-        _, K, _, ok = backward_pass(A, B, lx, lu, lxx, luu, lux, np.zeros(N), check=check, bounds=box)
-        if not ok.all():
-            _, K2, _, _ = backward_pass(
-                A, B, lx, lu, lxx, luu, lux, np.maximum(lam, self.lambda_min), self.regularization, bounds=box
-            )
-            K = np.where(ok[:, None, None, None], K, K2)
+        A, B, K = self._final_gains(body, task, X, U, idx, lam)
         timing["final"] = time.perf_counter() - t1
         timing["total"] = time.perf_counter() - t0
         if self.warn:
@@ -228,6 +219,20 @@ class ILQG:
             out_of_reach=r(far),
             timing=timing,
         )
+
+    def _final_gains(self, body, task, X, U, idx, lam):
+        """``A``, ``B`` around the final nominal and the feedback gains of a last backward pass
+        (``lambda = 0``; a goal whose ``Q_uu`` is then not positive definite keeps its own lambda)."""
+        A, B = body.linearize(X, U, self.final_derivative_skip, self.threads, self.fd_eps)
+        derivs = task.derivatives(body, X, U, idx)
+        check = not getattr(task, "gauss_newton", False)
+        box = self._step_bounds(body, U)
+        _, K, _, ok = backward_pass(A, B, *derivs, np.zeros(len(idx)), check=check, bounds=box)
+        if not ok.all():
+            _, K2, _, _ = backward_pass(A, B, *derivs, np.maximum(lam, self.lambda_min), self.regularization,
+                                        bounds=box)
+            K = np.where(ok[:, None, None, None], K, K2)
+        return A, B, K
 
     def _step_bounds(self, body, U):
         """``(u_lo - U, u_hi - U)`` for the box-constrained step, or None (no limited control,

@@ -42,7 +42,7 @@ def level_zero_policy(game: MarkovGame, player: int, beta: float) -> torch.Tenso
     P, R = game.solo_transition(player)
     q = mdp_value_iteration(P, R, discount=game.gamma)
     solo = soft_policy(q, beta)
-    out = torch.full((game.n_states, N_ACTIONS), 1.0 / N_ACTIONS, dtype=solo.dtype)
+    out = torch.full((game.num_states, N_ACTIONS), 1.0 / N_ACTIONS, dtype=solo.dtype)
     out[:-1] = solo[torch.from_numpy(game.state_cells[:, player])]
     return out
 
@@ -56,8 +56,8 @@ def best_response(game: MarkovGame, player: int, other_policy: torch.Tensor, bet
     :param beta: the inverse temperature.
     :returns: ``(policy, Q)``, each (S, 5).
     """
-    pairs = game.transition.reshape(game.n_states, N_ACTIONS, N_ACTIONS, game.n_states)
-    rewards = game.reward[..., player].reshape(game.n_states, N_ACTIONS, N_ACTIONS)
+    pairs = game.transition.reshape(game.num_states, N_ACTIONS, N_ACTIONS, game.num_states)
+    rewards = game.reward[..., player].reshape(game.num_states, N_ACTIONS, N_ACTIONS)
     if player == 1:
         pairs, rewards = pairs.transpose(1, 2), rewards.transpose(1, 2)
     P = torch.einsum("sabt,sb->sat", pairs, other_policy)

@@ -28,6 +28,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import torch
 
+from ..deprecation import renamed
+
 __all__ = ["ACTIONS", "MOVES", "STAY", "GridMap", "MarkovGame", "PlayerTask", "PlayerPolicy",
            "mdp_value_iteration", "soft_policy", "parse_grid", "reject_options"]
 
@@ -100,10 +102,11 @@ class MarkovGame:
     :param goal_reward: reward for entering one's own goal.
     :param name: a label.
 
-    The attributes built in ``__post_init__``: ``n_cells``; ``n_states`` S =
-    n_cells * (n_cells - 1) + 1; ``terminal`` (the last state index); ``state_cells``
-    (S-1, 2) the cells of each non-terminal state; ``neighbour`` (n_cells, 5) the cell each
-    action leads to (itself when blocked); ``is_goal`` (2, n_cells); ``transition``
+    The attributes built in ``__post_init__``: ``num_cells``; ``num_states`` S =
+    num_cells * (num_cells - 1) + 1 (``n_cells``, ``n_states``: the old names, deprecated);
+    ``terminal`` (the last state index); ``state_cells`` (S-1, 2) the cells of each non-terminal
+    state; ``neighbour`` (num_cells, 5) the cell each action leads to (itself when blocked);
+    ``is_goal`` (2, num_cells); ``transition``
     (S, 25, S) float64 ``P(s' | s, a0 * 5 + a1)``; ``reward`` (S, 25, 2) float64 the expected
     reward of each player.
     """
@@ -116,6 +119,8 @@ class MarkovGame:
     name: str = "game"
     transition: torch.Tensor = field(init=False, repr=False)
     reward: torch.Tensor = field(init=False, repr=False)
+    n_states = renamed("num_states")
+    n_cells = renamed("num_cells")
 
     def __post_init__(self):
         if not 0.0 <= self.gamma < 1.0:
@@ -126,17 +131,17 @@ class MarkovGame:
             raise ValueError(f"MarkovGame: need two distinct start cells, got {self.grid.starts}")
         if not (self.grid.goals[0] and self.grid.goals[1]):
             raise ValueError("MarkovGame: each player needs at least one goal")
-        n = self.n_cells = len(self.grid.cells)
+        n = self.num_cells = len(self.grid.cells)
         index = {cell: i for i, cell in enumerate(self.grid.cells)}
         self.neighbour = np.array([[index.get((r + dr, c + dc), i) for dr, dc in MOVES]
                                    for i, (r, c) in enumerate(self.grid.cells)])
         c0, c1 = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
         keep = c0 != c1
         self.state_cells = np.stack([c0[keep], c1[keep]], -1)
-        self.n_states = len(self.state_cells) + 1
-        self.terminal = self.n_states - 1
+        self.num_states = len(self.state_cells) + 1
+        self.terminal = self.num_states - 1
         self._state_of = np.full((n, n), -1)
-        self._state_of[self.state_cells[:, 0], self.state_cells[:, 1]] = np.arange(self.n_states - 1)
+        self._state_of[self.state_cells[:, 0], self.state_cells[:, 1]] = np.arange(self.num_states - 1)
         self.is_goal = np.zeros((2, n), dtype=bool)
         for p in (0, 1):
             self.is_goal[p, list(self.grid.goals[p])] = True
@@ -201,7 +206,7 @@ class MarkovGame:
 
         :returns: ``(transition (S, 25, S), reward (S, 25, 2))``, float64.
         """
-        S, n_live = self.n_states, self.n_states - 1
+        S, n_live = self.num_states, self.num_states - 1
         a0, a1 = np.divmod(np.arange(N_JOINT), N_ACTIONS)
         p0 = self.state_cells[:, 0, None]
         p1 = self.state_cells[:, 1, None]
@@ -226,10 +231,10 @@ class MarkovGame:
         """The game of ``player`` alone on the map (level 0's model of the world).
 
         :param player: 0 (blue) or 1 (yellow).
-        :returns: ``(P, R)``: (n_cells + 1, 5, n_cells + 1) transitions over its own cell (the
-            last index absorbing: its goal was entered) and (n_cells + 1, 5) rewards.
+        :returns: ``(P, R)``: (num_cells + 1, 5, num_cells + 1) transitions over its own cell (the
+            last index absorbing: its goal was entered) and (num_cells + 1, 5) rewards.
         """
-        n = self.n_cells
+        n = self.num_cells
         P = np.zeros((n + 1, N_ACTIONS, n + 1))
         R = np.zeros((n + 1, N_ACTIONS))
         for a in range(N_ACTIONS):

@@ -32,6 +32,7 @@ import numpy as np
 import scipy.sparse
 import torch
 
+from ..deprecation import renamed
 from .belief_grid import BeliefGrid
 
 __all__ = ["GridPOMDP", "BeliefTransitions", "belief_transitions", "belief_rewards",
@@ -40,7 +41,10 @@ __all__ = ["GridPOMDP", "BeliefTransitions", "belief_transitions", "belief_rewar
 
 @dataclass(frozen=True)
 class GridPOMDP:
-    """L grid POMDPs with deterministic moves and a static hidden world.
+    """L grid POMDPs with deterministic moves and a static hidden world; each layout is a
+    :class:`~ppl_ige.protocols.POMDP` (the interface the food trucks' and the food carts' POMDPs
+    both implement: ``num_states``, ``num_actions``, ``num_worlds``, ``num_percepts``,
+    ``next_state`` (L, S, A, W), ``percept_probs`` (L, S, W, O); the cells are its states).
 
     :param next_cell: (L, W, C, A) long, the cell reached by action a from cell c in world w.
     :param percepts: (L, C, W, O) P(percept o | arriving in cell c, world w); rows sum to 1.
@@ -60,31 +64,85 @@ class GridPOMDP:
         """(L, W, C, A, O)."""
         return tuple(self.next_cell.shape) + (self.percepts.shape[-1],)
 
+    @property
+    def num_layouts(self) -> int:
+        """L."""
+        return self.next_cell.shape[0]
+
+    @property
+    def num_states(self) -> int:
+        """S = C, the observed states (cells)."""
+        return self.next_cell.shape[2]
+
+    @property
+    def num_actions(self) -> int:
+        return self.next_cell.shape[3]
+
+    @property
+    def num_worlds(self) -> int:
+        return self.next_cell.shape[1]
+
+    @property
+    def num_percepts(self) -> int:
+        return self.percepts.shape[-1]
+
+    @property
+    def next_state(self) -> torch.Tensor:
+        """(L, S, A, W) long: the interface's layout of :attr:`next_cell`."""
+        return self.next_cell.permute(0, 2, 3, 1)
+
+    @property
+    def percept_probs(self) -> torch.Tensor:
+        """(L, S, W, O): P(o | arriving in s, world w), :attr:`percepts`."""
+        return self.percepts
+
+    @classmethod
+    def from_pomdp(cls, pomdp) -> "GridPOMDP":
+        """The one-layout grid POMDP of any :class:`~ppl_ige.protocols.POMDP` (e.g. a
+        :class:`~ppl_ige.planning.reachable_beliefs.DeterministicPOMDP`), so that belief-grid
+        value iteration solves it too.
+
+        :param pomdp: ``next_state`` (S, A, W), ``percept_probs`` (S, W, O).
+        """
+        next_state = torch.as_tensor(pomdp.next_state).long()
+        if next_state.dim() != 3:
+            raise ValueError(f"from_pomdp: next_state must be (S, A, W), got {tuple(next_state.shape)}")
+        return cls(next_state.permute(2, 0, 1)[None].contiguous(),
+                   torch.as_tensor(pomdp.percept_probs, dtype=torch.float64)[None])
+
 
 @dataclass(frozen=True)
 class BeliefTransitions:
     """The belief MDP's transition matrix over states s = g * C + c of each layout.
 
     :param matrix: sparse CSR, (L * S * A, L * S): row ((l * S + s) * A + a), column (l * S + s').
-    :param n_layouts: L.
-    :param n_points: G, the belief grid's points.
-    :param n_cells: C (S = G * C).
-    :param n_actions: A.
+    :param num_layouts: L.
+    :param num_points: G, the belief grid's points.
+    :param num_cells: C (S = G * C).
+    :param num_actions: A.
+
+    ``n_layouts``, ``n_points``, ``n_cells``, ``n_actions``, ``n_states``: the old names, deprecated.
     """
 
     matrix: torch.Tensor
-    n_layouts: int
-    n_points: int
-    n_cells: int
-    n_actions: int
+    num_layouts: int
+    num_points: int
+    num_cells: int
+    num_actions: int
+    n_layouts = renamed("num_layouts")
+    n_points = renamed("num_points")
+    n_cells = renamed("num_cells")
+    n_actions = renamed("num_actions")
+    n_states = renamed("num_states")
 
     @property
-    def n_states(self) -> int:
-        return self.n_points * self.n_cells
+    def num_states(self) -> int:
+        """S = G * C, the belief MDP's states (grid point, cell) of each layout."""
+        return self.num_points * self.num_cells
 
     def dense(self) -> torch.Tensor:
         """(L, G, C, A, L, G, C) dense transition probabilities (for tests on small problems)."""
-        L, G, C, A = self.n_layouts, self.n_points, self.n_cells, self.n_actions
+        L, G, C, A = self.num_layouts, self.num_points, self.num_cells, self.num_actions
         return self.matrix.to_dense().reshape(L, G, C, A, L, G, C)
 
 
@@ -98,8 +156,8 @@ def belief_transitions(pomdp: GridPOMDP, grid: BeliefGrid) -> BeliefTransitions:
     next_cell = pomdp.next_cell.long()
     percepts = pomdp.percepts.double()
     L, W, C, A, O = pomdp.shape
-    if grid.n_worlds != W:
-        raise ValueError(f"grid has {grid.n_worlds} worlds, the POMDP {W}")
+    if grid.num_worlds != W:
+        raise ValueError(f"grid has {grid.num_worlds} worlds, the POMDP {W}")
     b = grid.points                                                     # (G, W)
     G = b.shape[0]
     landing = next_cell.permute(0, 2, 3, 1)                             # (L, C, A, J): c'_j
@@ -156,7 +214,8 @@ def belief_grid_value_iteration(transitions: BeliefTransitions, rewards: torch.T
         (V_{n-1} = max_a Q_{n-1}).
     """
     L, D, G, C, A = rewards.shape
-    expected = (transitions.n_layouts, transitions.n_points, transitions.n_cells, transitions.n_actions)
+    t = transitions
+    expected = (t.num_layouts, t.num_points, t.num_cells, t.num_actions)
     if (L, G, C, A) != expected:
         raise ValueError(f"rewards shape {tuple(rewards.shape)} does not match the transitions' "
                          f"(L, G, C, A) = {expected}")

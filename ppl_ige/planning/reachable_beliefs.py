@@ -45,7 +45,8 @@ __all__ = [
 
 @dataclass(frozen=True)
 class DeterministicPOMDP:
-    """A POMDP with observed state, hidden constant world and deterministic percepts.
+    """A POMDP with observed state, hidden constant world and deterministic percepts: a
+    :class:`~ppl_ige.protocols.POMDP` (``percept_probs`` is its percepts as point masses).
 
     :param next_state: (S, A, W) long, the state after action a in state s in world w.
     :param percept: (S, W) long in 0..O-1, what the agent perceives on arriving in s in world w.
@@ -75,6 +76,11 @@ class DeterministicPOMDP:
     @property
     def num_percepts(self) -> int:
         return int(self.percept.max()) + 1
+
+    @property
+    def percept_probs(self) -> torch.Tensor:
+        """(S, W, O) float64: P(o | arriving in s, world w), one-hot (the percepts are deterministic)."""
+        return torch.nn.functional.one_hot(self.percept.long(), self.num_percepts).double()
 
     def validate(self) -> None:
         """Raise ``ValueError`` on inconsistent shapes, out-of-range indices, or a

@@ -105,7 +105,7 @@ def observed(round_, observer):
 def test_enumerate_on_the_program_equals_the_direct_bayes_update(tables, name, w, norm):
     game, tab = tables[name].game, tables[name]
     rng = np.random.default_rng(1)
-    counts = np.zeros((game.n_states, 25))
+    counts = np.zeros((game.num_states, 25))
     counts[game.start_state, N * 5 + N] = 2.0
     coop = tab.cooperate(w, counts if norm else None, norm)
     for intentions in [(1, 1), (1, 0), (0, 1)]:
@@ -132,7 +132,7 @@ def test_the_intention_latent_picks_the_planner_behind_plan_and_plans_are_cached
     assert planners[:3] == ["LevelKPlanner", "JointPlanner", "ByIntention"]   # nested plans finish first
     assert c.misses == 3 and c.hits == 1                     # the second inference reuses the plans
     policy = rec.values("plan")[2]
-    assert policy.probs.shape == (2, d.n_states, 5)          # one plan per enumerated intention
+    assert policy.probs.shape == (2, d.num_states, 5)          # one plan per enumerated intention
     torch.testing.assert_close(policy.probs[1], JointPlanner()(d, PlayerTask(1)).probs)
     torch.testing.assert_close(policy.probs[0], LevelKPlanner()(d, PlayerTask(1)).probs)
 
@@ -197,7 +197,7 @@ def test_intention_model_rejects_bad_input():
 
 def test_norm_bonus_adds_counts_of_past_joint_actions_to_the_joint_q():
     a = gg.make_game("A")
-    counts = torch.zeros(a.n_states, 25, dtype=torch.float64)
+    counts = torch.zeros(a.num_states, 25, dtype=torch.float64)
     counts[a.start_state, N * 5 + W] = 3.0
     plain = JointPlanner()(a, PlayerTask(0)).joint[a.start_state]
     normed = JointPlanner(norm_counts=counts, norm_weight=0.25)(a, PlayerTask(0)).joint[a.start_state]
@@ -250,7 +250,7 @@ def test_the_game_planners_follow_the_planner_protocol():
         assert isinstance(planner, Planner) and planner.cache_key()
     assert isinstance(PlayerTask(1), Task) and PlayerTask(1).batch_shape == ()
     policy = ige.plan(d, PlayerTask(0), planner=by_intention, intention=torch.tensor([0, 1]))
-    assert policy.probs.shape == (2, d.n_states, 5)
+    assert policy.probs.shape == (2, d.num_states, 5)
     with pytest.raises(TypeError):
         by_intention(d, PlayerTask(0), torch.tensor(1))              # the intention is a keyword
     with pytest.raises(TypeError, match="takes no options"):

@@ -38,7 +38,7 @@ def reference_row(game, state, a0, a1):
     """Expected next-state distribution (S,) and rewards (2,) by the reference rules."""
     index = {c: i for i, c in enumerate(game.grid.cells)}
     cells = game.state_cells[state]
-    row, reward = np.zeros(game.n_states), np.zeros(2)
+    row, reward = np.zeros(game.num_states), np.zeros(2)
     cost = np.array([a0 != STAY, a1 != STAY], dtype=float)
     for prob, final in reference_outcomes(game, cells, (a0, a1)):
         ends = [index[f] for f in final]
@@ -52,7 +52,7 @@ def reference_row(game, state, a0, a1):
 def test_transition_tensor_matches_reference_rules_everywhere(name):
     game = make_game(name)
     P, R = game.transition.numpy(), game.reward.numpy()
-    for s in range(game.n_states - 1):
+    for s in range(game.num_states - 1):
         for a0, a1 in itertools.product(range(5), range(5)):
             row, reward = reference_row(game, s, a0, a1)
             np.testing.assert_allclose(P[s, a0 * 5 + a1], row, err_msg=f"{name} s={s} a={a0, a1}")

@@ -97,7 +97,7 @@ def test_belief_transitions_are_bayes_then_barycentric():
     grid = BeliefGrid(W, 4)
     dense = belief_transitions(GridPOMDP(nxt, percepts), grid).dense()[0, :, :, :, 0]   # (G, C, A, G', C')
     pts = grid.points
-    for g, c, a in itertools.product(range(grid.n_points), range(C), range(A)):
+    for g, c, a in itertools.product(range(grid.num_points), range(C), range(A)):
         b = pts[g]
         expect_mean = torch.zeros(C, W, dtype=torch.float64)
         expect_cell = torch.zeros(C, dtype=torch.float64)
@@ -117,7 +117,7 @@ def test_belief_transitions_are_bayes_then_barycentric():
 def _agent(percepts, W=3, resolution=4, initial=None, beta=1.0, q=None, next_cell=None):
     grid = BeliefGrid(W, resolution)
     C, A = percepts.shape[0], 2
-    q = torch.zeros(1, 1, grid.n_points, C, A) if q is None else q
+    q = torch.zeros(1, 1, grid.num_points, C, A) if q is None else q
     next_cell = torch.zeros(1, W, C, A, dtype=torch.long) + torch.arange(C)[None, None, :, None] \
         if next_cell is None else next_cell
     plan = BeliefPlan(q=q, grid=grid, next_cell=next_cell, percepts=percepts[None])
@@ -165,7 +165,7 @@ def test_agent_keeps_exact_beliefs_when_they_are_support_points():
 def test_policy_is_the_interpolated_softmax_folded_into_observed_moves():
     W, C, A = 3, 2, 2
     grid = BeliefGrid(W, 4)
-    q = torch.randn(1, 1, grid.n_points, C, A)
+    q = torch.randn(1, 1, grid.num_points, C, A)
     percepts = torch.zeros(C, W, 1, dtype=torch.float64) + 1.0
     nxt = torch.zeros(1, W, C, A, dtype=torch.long)
     nxt[0, :, 0, 1] = 1                                      # action 1 moves 0 -> 1
