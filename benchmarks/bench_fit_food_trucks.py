@@ -28,8 +28,8 @@ from ppl_ige.models.btom.fit.hierarchical import derived, fit_nuts, fit_svi
 from ppl_ige.models.btom.fit.ratings import Ratings
 from ppl_ige.models.btom.fit.run import build_tables, fit_food_trucks, known_scenarios
 from ppl_ige.models.btom.fit.trucks_predictions import TruckPredictor
-from ppl_ige.models.btom.trucks_model import FoodTruckScene, forward_filter, plan_food_trucks
-from ppl_ige.models.btom.trucks_world import stimulus_scenario
+from ppl_ige.models.btom.trucks.model import FoodTruckScene, forward_filter, plan_food_trucks
+from ppl_ige.models.btom.trucks.world import stimulus_scenario
 
 
 def cpu(fn):

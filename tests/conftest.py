@@ -41,7 +41,7 @@ def _default(variable: str, folder: Path) -> None:
 
 
 def _converted_release() -> Path:
-    from ppl_ige.models.btom.fetch import fetch_release
+    from ppl_ige.models.btom.data.fetch import fetch_release
 
     work = Path(tempfile.mkdtemp(prefix="ppl_ige_test_data_"))
     atexit.register(shutil.rmtree, work, ignore_errors=True)

@@ -100,7 +100,7 @@ def run_food_trucks(args) -> int:
 
     :returns: the exit status (0; every item failing is a CliError, :func:`~.runner.print_summary`).
     """
-    from ppl_ige.models.btom.people_comparison import MODELS
+    from ppl_ige.models.btom.people.comparison import MODELS
     from ppl_ige.parallel import Shared
 
     from .sweeps import (

@@ -176,12 +176,12 @@ def experiment_inputs(experiment: int, data_dir: str):
     :param experiment: 1 (food trucks) or 2 (food carts).
     :param data_dir: the BToM data directory.
     :returns: ``(data, people, scenarios)``: :class:`~ppl_ige.models.btom.data.Exp1Data` or
-        ``Exp2Data``, :class:`~ppl_ige.models.btom.people.People`, the analysed scenario numbers.
+        ``Exp2Data``, :class:`~ppl_ige.models.btom.data.judgments.People`, the analysed scenario numbers.
     :raises DataNotFound: a file is missing.
     :raises ValueError: a file is not in its format.
     """
     from ppl_ige.models.btom import data as btom_data
-    from ppl_ige.models.btom.against_people import analysed_scenarios
+    from ppl_ige.models.btom.people.against import analysed_scenarios
 
     loader = btom_data.load_exp1 if experiment == 1 else btom_data.load_exp2
     people = btom_data.load_people(experiment, data_dir)
@@ -191,13 +191,13 @@ def experiment_inputs(experiment: int, data_dir: str):
 def plan_food_trucks_store(experiment: int, model: str, data_dir: str) -> dict:
     """The plan cache store of one model of one experiment: what its runs at any beta reuse.
 
-    The plan is the one :func:`~ppl_ige.models.btom.trucks_experiment.run_experiment1`
-    (:func:`~ppl_ige.models.btom.carts_experiment.run_experiment2`) computes, under the
+    The plan is the one :func:`~ppl_ige.models.btom.trucks.experiment.run_experiment1`
+    (:func:`~ppl_ige.models.btom.carts.experiment.run_experiment2`) computes, under the
     model's lesion and ``ige.handlers.cache(store=...)``, so those runs given this store find
     it there (a cache hit) and plan nothing.
 
     :param experiment: 1 or 2.
-    :param model: one of :data:`ppl_ige.models.btom.people_comparison.MODELS`.
+    :param model: one of :data:`ppl_ige.models.btom.people.comparison.MODELS`.
     :param data_dir: the BToM data directory.
     :returns: the store, a dict fingerprint -> plan.
     """
@@ -208,12 +208,12 @@ def plan_food_trucks_store(experiment: int, model: str, data_dir: str) -> dict:
     store: dict = {}
     with ige.handlers.cache(store=store), lesion(model, experiment):
         if experiment == 1:
-            from ppl_ige.models.btom.trucks_model import FoodTruckScene, plan_food_trucks
+            from ppl_ige.models.btom.trucks.model import FoodTruckScene, plan_food_trucks
 
             scene = FoodTruckScene.from_data(data)
             ige.plan(scene.body, scene.task, planner=plan_food_trucks)
         else:
-            from ppl_ige.models.btom.carts_world import CartScene
+            from ppl_ige.models.btom.carts.world import CartScene
 
             scene = CartScene.from_data(data)
             ige.plan(scene.world, scene.task)
@@ -222,17 +222,17 @@ def plan_food_trucks_store(experiment: int, model: str, data_dir: str) -> dict:
 
 def _run_at_beta(experiment: int, model: str, beta: float, data, plans: dict):
     """The model's predictions at one beta in people's scenario order (as
-    :func:`~ppl_ige.models.btom.people_comparison.model_predictions` gives them), and the
+    :func:`~ppl_ige.models.btom.people.comparison.model_predictions` gives them), and the
     run's correlation with the authors' reference predictions (None where they have none).
 
     :returns: ``(quantity -> (scenarios, options) array, correlation dict or None)``.
     """
-    from ppl_ige.models.btom.people_comparison import predictions_in_people_order
+    from ppl_ige.models.btom.people.comparison import predictions_in_people_order
 
     if experiment == 1:
-        from ppl_ige.models.btom.trucks_experiment import run_experiment1 as run
+        from ppl_ige.models.btom.trucks.experiment import run_experiment1 as run
     else:
-        from ppl_ige.models.btom.carts_experiment import run_experiment2 as run
+        from ppl_ige.models.btom.carts.experiment import run_experiment2 as run
     result = run(beta, model=model, data=data, store=plans)
     return predictions_in_people_order(experiment, result, data), result.correlation
 
@@ -246,7 +246,7 @@ def food_truck_item(experiment: int, model: str, beta: float, data_dir: str, pla
     """One model at one beta against people (Baker et al. 2017).
 
     :param experiment: 1 or 2.
-    :param model: one of :data:`~ppl_ige.models.btom.people_comparison.MODELS`.
+    :param model: one of :data:`~ppl_ige.models.btom.people.comparison.MODELS`.
     :param beta: the agent's softmax inverse temperature, > 0.
     :param data_dir: the BToM data directory (read once per process).
     :param plans: :func:`plan_food_trucks_store` of this experiment and model.
@@ -254,13 +254,13 @@ def food_truck_item(experiment: int, model: str, beta: float, data_dir: str, pla
     :param n_boot: bootstrap resamples; 0: no interval (``r_<q>_lo`` and ``_hi`` None).
     :returns: for each quantity q of the experiment: ``r_<q>`` Pearson r with people's judgments
         over the analysed scenarios, ``r_<q>_lo`` and ``r_<q>_hi`` its 95% bootstrap interval
-        (:func:`~ppl_ige.models.btom.against_people.correlation_with_people`: subjects and
+        (:func:`~ppl_ige.models.btom.people.against.correlation_with_people`: subjects and
         scenarios resampled, basic interval),
         ``reference_r_<q>`` r with the authors' predictions at this beta (None where their file
         has none).
     """
-    from ppl_ige.models.btom.against_people import correlation_with_people
-    from ppl_ige.models.btom.people_comparison import QUANTITIES
+    from ppl_ige.models.btom.people.against import correlation_with_people
+    from ppl_ige.models.btom.people.comparison import QUANTITIES
 
     data, people, scenarios = experiment_inputs(experiment, data_dir)
     predictions, reference = _run_at_beta(experiment, model, beta, data, plans)
@@ -275,7 +275,7 @@ def food_truck_item(experiment: int, model: str, beta: float, data_dir: str, pla
 
 def food_truck_columns(experiment: int) -> list[str]:
     """The header of a food-trucks sweep of ``experiment``: one row per (model, beta)."""
-    from ppl_ige.models.btom.people_comparison import QUANTITIES
+    from ppl_ige.models.btom.people.comparison import QUANTITIES
 
     per_quantity = [c for q in QUANTITIES[experiment]
                     for c in (f"r_{q}", f"r_{q}_lo", f"r_{q}_hi", f"reference_r_{q}")]

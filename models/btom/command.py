@@ -131,7 +131,7 @@ def run(args) -> int:
 
 
 def _run_exp2(args, beta: float) -> int:
-    from ppl_ige.models.btom.carts_experiment import run_experiment2
+    from ppl_ige.models.btom.carts.experiment import run_experiment2
     from ppl_ige.models.btom.data import DataNotFound
 
     ids = None if args.scenario is None else [args.scenario]
@@ -154,10 +154,10 @@ def _run_exp2(args, beta: float) -> int:
 
 
 def _run_exp1(args, beta: float) -> int:
-    from ppl_ige.models.btom import trucks_world as tw
     from ppl_ige.models.btom.data import DataNotFound, load_exp1
-    from ppl_ige.models.btom.trucks_experiment import run_experiment1
-    from ppl_ige.models.btom.trucks_world import TruckWorlds
+    from ppl_ige.models.btom.trucks import world as tw
+    from ppl_ige.models.btom.trucks.experiment import run_experiment1
+    from ppl_ige.models.btom.trucks.world import TruckWorlds
 
     try:
         data = load_exp1(args.data)
@@ -181,8 +181,8 @@ def _run_exp1(args, beta: float) -> int:
     show_progress = not args.json and sys.stderr.isatty() and len(scenarios) > 1
     result = run_experiment1(beta, model=args.model, scenarios=scenarios, data=data, progress=show_progress)
     if args.plot is not None:
-        from ppl_ige.models.btom.trucks_model import FoodTruckScene
-        from ppl_ige.models.btom.trucks_plots import plot_scenario
+        from ppl_ige.models.btom.trucks.model import FoodTruckScene
+        from ppl_ige.models.btom.trucks.plots import plot_scenario
 
         save_figure(plot_scenario, args.plot, FoodTruckScene(body), scenarios[0], result.posteriors[0],
                     title=_title(scenarios[0], args))
@@ -203,7 +203,7 @@ def _run_exp1(args, beta: float) -> int:
 
 def _run_compare(args, beta: float) -> int:
     from ppl_ige.models.btom import data as btom_data
-    from ppl_ige.models.btom.people_comparison import compare_with_people
+    from ppl_ige.models.btom.people.comparison import compare_with_people
 
     loader = btom_data.load_exp1 if args.experiment == 1 else btom_data.load_exp2
     try:
@@ -224,7 +224,7 @@ def _run_compare(args, beta: float) -> int:
     if args.plot is not None:
         from pathlib import Path
 
-        from ppl_ige.models.btom.people_plots import plot_group_bars, plot_scatter
+        from ppl_ige.models.btom.people.plots import plot_group_bars, plot_scatter
 
         bars = Path(args.plot)
         bars = str(bars.with_name(f"{bars.stem}_bars{bars.suffix or '.png'}"))
@@ -260,7 +260,7 @@ def _print_timing(result) -> None:
 
 
 def _title(scenario, args) -> str:
-    from ppl_ige.models.btom.trucks_world import WORLDS
+    from ppl_ige.models.btom.trucks.world import WORLDS
 
     what = f"scenario {scenario.id}" if args.path is None else "your path"
     return (f"{what}: layout {scenario.layout + 1}, hidden spot holds {WORLDS[scenario.world]}, "

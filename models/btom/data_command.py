@@ -40,8 +40,8 @@ def _no_action(parser) -> int:
 
 
 def run(args) -> int:
-    from ppl_ige.models.btom.fetch import RELEASE_URL, FetchError, fetch_release
-    from ppl_ige.models.btom.release import RELEASE_COMMIT
+    from ppl_ige.models.btom.data.fetch import RELEASE_URL, FetchError, fetch_release
+    from ppl_ige.models.btom.data.release import RELEASE_COMMIT
 
     if args.source is not None and args.url is not None:
         raise CliError("give either --from DIR or --url URL, not both")

@@ -83,7 +83,7 @@ def _lab_people(path: str, experiment: int):
     checks them against the experiment and the scale itself, :class:`.fit.ratings.Ratings`)."""
     from pathlib import Path
 
-    from .people import read_people_csv
+    from .data.judgments import read_people_csv
 
     if not Path(path).is_file():
         raise ValueError(f"--people {path}: no such file (or not a regular file)")

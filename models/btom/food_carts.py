@@ -4,15 +4,15 @@ one namespace::
     from ppl_ige.models.btom import food_carts as fc
     result = fc.run_experiment2(1.5, model="no-cost")
 
-The names live in :mod:`.carts_world` (states, moves, percepts, priors, paths),
-:mod:`.carts_model` (agent, observer program, the lesions' replacements),
-:mod:`.carts_experiment` (the runner and the correlation with the authors' predictions)
+The names live in :mod:`.carts.world` (states, moves, percepts, priors, paths),
+:mod:`.carts.model` (agent, observer program, the lesions' replacements),
+:mod:`.carts.experiment` (the runner and the correlation with the authors' predictions)
 and :mod:`.lesions`.
 """
 
-from .carts_experiment import correlation_with_reference, run_experiment2
-from .carts_model import CartAgent, arrangement_probs, no_cost_planner, observer, true_belief_transition
-from .carts_world import (
+from .carts.experiment import correlation_with_reference, run_experiment2
+from .carts.model import CartAgent, arrangement_probs, no_cost_planner, observer, true_belief_transition
+from .carts.world import (
     ACTION_LABELS,
     CARTS,
     CASH_ID,

@@ -3,14 +3,14 @@
     from ppl_ige.models.btom import food_trucks as ft
     result = ft.run_experiment1(2.5, model="true-belief")
 
-The names live in :mod:`.trucks_world` (grid, moves, visibility, paths), :mod:`.trucks_model`
-(task, planner, observer program, forward filter), :mod:`.trucks_experiment` (the runner and
+The names live in :mod:`.trucks.world` (grid, moves, visibility, paths), :mod:`.trucks.model`
+(task, planner, observer program, forward filter), :mod:`.trucks.experiment` (the runner and
 the correlation with the authors' predictions) and :mod:`.lesions`.
 """
 
 from .lesions import MODELS, lesion
-from .trucks_experiment import correlation_with_reference, run_experiment1
-from .trucks_model import (
+from .trucks.experiment import correlation_with_reference, run_experiment1
+from .trucks.model import (
     FilterResult,
     FoodTruckScene,
     TruckTask,
@@ -21,7 +21,7 @@ from .trucks_model import (
     truck_rewards,
     true_belief_update,
 )
-from .trucks_world import (
+from .trucks.world import (
     ACTIONS,
     EAT,
     MOVES,

@@ -3,11 +3,11 @@ observer program, for both experiments.
 
 * **TrueBelief**: the agent knows the world. ``ige.handlers.replace("update_belief", ...)``:
   Experiment 1's agent is certain of the true world
-  (:func:`.trucks_model.true_belief_update`); Experiment 2's starts from the true
-  arrangement's prior (:func:`.carts_model.true_belief_transition`).
+  (:func:`.trucks.model.true_belief_update`); Experiment 2's starts from the true
+  arrangement's prior (:func:`.carts.model.true_belief_transition`).
 * **NoCost**: actions are free. ``ige.handlers.replace("plan", ...)``: Experiment 1 also
-  drops the discount (:func:`.trucks_model.no_cost_planner`), Experiment 2 keeps it, as
-  the authors did (:func:`.carts_model.no_cost_planner`).
+  drops the discount (:func:`.trucks.model.no_cost_planner`), Experiment 2 keeps it, as
+  the authors did (:func:`.carts.model.no_cost_planner`).
 
 A plan cache may sit outside or inside the lesion: it keys on the implementation that runs,
 so a lesioned plan never mixes with the full model's.
@@ -19,7 +19,8 @@ from contextlib import AbstractContextManager, nullcontext
 
 import ppl_ige as ige
 
-from . import carts_model, trucks_model
+from .carts import model as carts_model
+from .trucks import model as trucks_model
 
 __all__ = ["MODELS", "EXPERIMENTS", "lesion", "check_model"]
 

@@ -1,7 +1,7 @@
 """Experiment 2's posterior over the 6 rated cart arrangements at many betas at once, exact and
 differentiable in beta.
 
-The observer (:func:`~..carts_model.observer`, Baker et al. 2017, Experiment 2) enumerates
+The observer (:func:`~..carts.model.observer`, Baker et al. 2017, Experiment 2) enumerates
 the agent's candidate prior k and the world w; the agent's belief along the path,
 b_t(k, w), is deterministic given them and does not depend on beta, so
 
@@ -21,8 +21,8 @@ import torch
 
 import ppl_ige as ige
 
-from ..carts_model import CartAgent
-from ..carts_world import CartScenario, CartScene
+from ..carts.model import CartAgent
+from ..carts.world import CartScenario, CartScene
 from ..lesions import lesion
 
 __all__ = ["CartPredictor"]
@@ -31,7 +31,7 @@ __all__ = ["CartPredictor"]
 class CartPredictor:
     """Posterior probabilities of the 6 rated arrangements, for any betas.
 
-    :param scene: the scene (:meth:`~..carts_world.CartScene.from_data`).
+    :param scene: the scene (:meth:`~..carts.world.CartScene.from_data`).
     :param scenarios: the watched paths, S of them.
     :param model: "btom", "true-belief" or "no-cost".
     :param store: a plan cache store shared across calls.

@@ -26,8 +26,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import torch
 
-from ..data import ANALYSED_EXCLUDED
-from ..people import People
+from ..data.files import ANALYSED_EXCLUDED
+from ..data.judgments import People
 
 __all__ = ["SCALES", "CENTRE_SPREAD", "Ratings"]
 

@@ -108,12 +108,12 @@ def _add_differences(comparison: dict, loo: dict) -> None:
 def _scenarios(experiment: int, data, numbers) -> list:
     """The model's scenario objects for people's scenario numbers."""
     if experiment == 1:
-        from ..trucks_model import FoodTruckScene
-        from ..trucks_world import stimulus_scenario
+        from ..trucks.model import FoodTruckScene
+        from ..trucks.world import stimulus_scenario
 
         scene = FoodTruckScene.from_data(data)
         return scene, [stimulus_scenario(scene.body, data.scenario(int(s))) for s in numbers]
-    from ..carts_world import CartScene
+    from ..carts.world import CartScene
 
     scene = CartScene.from_data(data)
     order = data.stimuli["presentation_order"]["model_scenario_of_csv_row"]
@@ -159,7 +159,7 @@ def fit_food_trucks(experiment: int, people, data, *, model: str = "btom", metho
     """Fit people's ratings (module docstring).
 
     :param experiment: 1 or 2.
-    :param people: :class:`~..people.People` of that experiment (the release's or a lab's).
+    :param people: :class:`~..data.judgments.People` of that experiment (the release's or a lab's).
     :param data: the experiment's data (:func:`~..data.load_exp1` / :func:`~..data.load_exp2`).
     :param model: the model whose parameters are reported, one of :data:`FIT_MODELS`.
     :param method: "svi" or "nuts" (the fits of every compared model).

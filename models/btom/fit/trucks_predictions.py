@@ -1,6 +1,6 @@
 """Experiment 1's posterior predictions at many betas at once, exact and differentiable in beta.
 
-The observer's posterior (:func:`~..trucks_model.forward_filter`, Baker et al. 2017, Fig. 6)
+The observer's posterior (:func:`~..trucks.model.forward_filter`, Baker et al. 2017, Fig. 6)
 depends on beta only through the action likelihood
 
     p(a_t | b, d, β) = Σ_{a ∈ F_t} exp(β Δ_a(c_t, b, d)) / Σ_a exp(β Δ_a(c_t, b, d)),
@@ -30,8 +30,8 @@ import ppl_ige as ige
 from ppl_ige.agents import GridBeliefAgent, _observed_action_table
 
 from ..lesions import lesion
-from ..trucks_model import FoodTruckScene, plan_food_trucks
-from ..trucks_world import Scenario
+from ..trucks.model import FoodTruckScene, plan_food_trucks
+from ..trucks.world import Scenario
 
 __all__ = ["TruckPredictor", "QUANTITIES_EXP1"]
 
@@ -63,7 +63,7 @@ class _Step:
 class TruckPredictor:
     """Posterior mean desires and initial beliefs of Experiment 1's observer, for any betas.
 
-    :param scene: the scene (:meth:`~..trucks_model.FoodTruckScene.from_data`).
+    :param scene: the scene (:meth:`~..trucks.model.FoodTruckScene.from_data`).
     :param scenarios: the paths, S of them (each with at least one move).
     :param model: "btom", "true-belief" or "no-cost" (the lesion runs while the plan and the
         belief transitions are computed, so they are the lesioned model's).

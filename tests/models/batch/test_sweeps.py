@@ -144,9 +144,9 @@ def test_bad_input_exits_2_with_one_line(argv, message, tmp_path, capsys):
 
 def _direct_correlations(experiment: int, model: str, beta: float, n_boot: int, seed: int) -> dict:
     """r (and its interval) with people from ``model_predictions`` and ``correlation_with_people``."""
-    from ppl_ige.models.btom.against_people import analysed_scenarios, correlation_with_people
     from ppl_ige.models.btom.data import load_exp1, load_exp2, load_people
-    from ppl_ige.models.btom.people_comparison import QUANTITIES, model_predictions
+    from ppl_ige.models.btom.people.against import analysed_scenarios, correlation_with_people
+    from ppl_ige.models.btom.people.comparison import QUANTITIES, model_predictions
 
     data = (load_exp1 if experiment == 1 else load_exp2)(DATA)
     people = load_people(experiment, DATA)
@@ -158,7 +158,7 @@ def _direct_correlations(experiment: int, model: str, beta: float, n_boot: int, 
 
 @needs_people
 def test_food_trucks_rows_hold_the_correlations_computed_directly(tmp_path):
-    from ppl_ige.models.btom.carts_experiment import run_experiment2
+    from ppl_ige.models.btom.carts.experiment import run_experiment2
 
     out = tmp_path / "exp2.csv"
     assert main(["sweep", "food-trucks", "--experiment", "2", "--beta", "1,3.25", "--model", "btom,no-cost",

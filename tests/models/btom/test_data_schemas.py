@@ -1,4 +1,4 @@
-"""The BToM data files' schemas (:mod:`ppl_ige.models.btom.data_schemas`): the real files pass,
+"""The BToM data files' schemas (:mod:`ppl_ige.models.btom.data.checks`): the real files pass,
 and a file that is truncated, has a key missing, a value of the wrong type or out of range, NaN
 or a list cut short is refused whole, before any work, in one line naming the file and the
 field, also through the ``ppl-ige food-trucks`` command."""
@@ -13,11 +13,8 @@ from pathlib import Path
 import pytest
 
 from ppl_ige.models.btom.data import EXP1_FILES, EXP2_FILES, find_data_dir, load_exp1, load_exp2, read_json
-from ppl_ige.models.btom.data_schemas import (
-    DATA_FILE_SCHEMAS,
-    FULL_DATA_FILE_SCHEMAS,
-    check_cross_references,
-)
+from ppl_ige.models.btom.data.checks import check_cross_references
+from ppl_ige.models.btom.data.schemas import DATA_FILE_SCHEMAS, FULL_DATA_FILE_SCHEMAS
 from ppl_ige.validation import InputFileError
 from ppl_ige.validation.json_files import check_document
 
@@ -81,9 +78,9 @@ def test_the_session_data_pass():
 
 
 def test_the_stimuli_built_in_code_pass():
-    """:func:`.carts_stimuli.exp2_stimuli` (written as ``exp2_stimuli.json`` on a user's machine)
+    """:func:`.carts.stimuli.exp2_stimuli` (written as ``exp2_stimuli.json`` on a user's machine)
     is of the format."""
-    from ppl_ige.models.btom.carts_stimuli import exp2_stimuli
+    from ppl_ige.models.btom.carts.stimuli import exp2_stimuli
 
     document = json.loads(json.dumps(exp2_stimuli()))
     check_document(document, DATA_FILE_SCHEMAS["exp2_stimuli.json"], "exp2_stimuli()")

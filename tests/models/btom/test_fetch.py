@@ -16,8 +16,8 @@ from pathlib import Path
 import pytest
 
 from ppl_ige.models.btom.data import EXP1_FILES, EXP2_FILES, load_exp1, load_exp2
-from ppl_ige.models.btom.people import load_exp1_people, load_exp2_people, read_people_csv
-from ppl_ige.models.btom.release import RELEASE_COMMIT, RELEASE_SHA256, STIMULI_MAT
+from ppl_ige.models.btom.data.judgments import load_exp1_people, load_exp2_people, read_people_csv
+from ppl_ige.models.btom.data.release import RELEASE_COMMIT, RELEASE_SHA256, STIMULI_MAT
 from ppl_ige.models.cli import main
 
 from .test_carts_stimuli import _differences

@@ -14,9 +14,10 @@ import pytest
 import torch
 
 import ppl_ige as ige
-from ppl_ige.models.btom.carts_experiment import run_experiment2
-from ppl_ige.models.btom.carts_world import CartScene
+from ppl_ige.models.btom.carts.experiment import run_experiment2
+from ppl_ige.models.btom.carts.world import CartScene
 from ppl_ige.models.btom.data import load_exp1, load_exp2, load_people
+from ppl_ige.models.btom.data.judgments import People
 from ppl_ige.models.btom.fit.carts_predictions import CartPredictor
 from ppl_ige.models.btom.fit.evaluate import expected_ratings, psis_loo
 from ppl_ige.models.btom.fit.hierarchical import Fit, derived, fit_nuts, fit_svi, log_likelihood
@@ -24,9 +25,8 @@ from ppl_ige.models.btom.fit.ratings import Ratings
 from ppl_ige.models.btom.fit.table import BetaTable
 from ppl_ige.models.btom.fit.trucks_predictions import TruckPredictor
 from ppl_ige.models.btom.lesions import lesion
-from ppl_ige.models.btom.people import People
-from ppl_ige.models.btom.trucks_model import FoodTruckScene, forward_filter, plan_food_trucks
-from ppl_ige.models.btom.trucks_world import stimulus_scenario
+from ppl_ige.models.btom.trucks.model import FoodTruckScene, forward_filter, plan_food_trucks
+from ppl_ige.models.btom.trucks.world import stimulus_scenario
 
 SCENARIOS = (1, 3, 6, 17, 25, 40, 55, 63)
 """A few Experiment 1 scenarios of all three layouts: the hidden spot seen at once, late or never."""
@@ -221,8 +221,8 @@ def _write_csv(path, rows):
 
 def _cli(argv):
     """Run ``ppl-ige fit food-trucks`` through the registry's contract (cli.main)."""
-    from ppl_ige.models.common import cli_support as cli
     from ppl_ige.models.btom.fit_command import register_fit_food_trucks
+    from ppl_ige.models.common import cli_support as cli
 
     def build():
         parser = cli._Parser(prog="ppl-ige")

@@ -9,11 +9,12 @@ import pytest
 
 import ppl_ige as ige
 from ppl_ige.handlers import ReplaceMessenger
-from ppl_ige.models.btom import carts_model, trucks_model
-from ppl_ige.models.btom.carts_experiment import run_experiment2
+from ppl_ige.models.btom.carts import model as carts_model
+from ppl_ige.models.btom.carts.experiment import run_experiment2
 from ppl_ige.models.btom.data import load_exp1, load_exp2
 from ppl_ige.models.btom.lesions import MODELS, lesion
-from ppl_ige.models.btom.trucks_experiment import run_experiment1
+from ppl_ige.models.btom.trucks import model as trucks_model
+from ppl_ige.models.btom.trucks.experiment import run_experiment1
 from ppl_ige.threads import torch_threads
 
 RECORDED = {
@@ -68,7 +69,7 @@ def test_lesioned_runs_give_the_recorded_posteriors(plans, experiment, model, sc
 def test_the_lesion_is_the_only_difference(plans):
     """The same observer program under ``lesion`` is the lesioned model: a plan computed under
     NoCost differs from the full model's and is not mixed with it in one store."""
-    from ppl_ige.models.btom.trucks_model import FoodTruckScene, plan_food_trucks
+    from ppl_ige.models.btom.trucks.model import FoodTruckScene, plan_food_trucks
 
     scene = FoodTruckScene.from_data(load_exp1())
     with ige.handlers.cache(store=plans):

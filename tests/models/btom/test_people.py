@@ -1,5 +1,5 @@
 """People's judgments (models/btom/people.py) and the models held against them
-(models/btom/against_people.py), checked against the authors' release and the published numbers
+(models/btom/people/against.py), checked against the authors' release and the published numbers
 of Baker, Jara-Ettinger, Saxe & Tenenbaum (2017), Nature Human Behaviour 1:0064.
 
 The release (clbaker/BToM, data files only) is read from ``$PPL_IGE_BTOM_RELEASE``, the
@@ -14,20 +14,20 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from models.btom.against_people import (
-    best_beta,
-    correlation_with_people,
-    exp2_in_release_order,
-    people_summary,
-)
-from models.btom.data import load_exp1, load_exp2
-from models.btom.people import (
+from ppl_ige.models.btom.data import load_exp1, load_exp2
+from ppl_ige.models.btom.data.judgments import (
     CSV_COLUMNS,
     People,
     load_exp1_people,
     load_exp2_people,
     read_people_csv,
     write_people_csv,
+)
+from ppl_ige.models.btom.people.against import (
+    best_beta,
+    correlation_with_people,
+    exp2_in_release_order,
+    people_summary,
 )
 
 RELEASE = Path(os.environ.get("PPL_IGE_BTOM_RELEASE", "/nonexistent"))
@@ -141,7 +141,7 @@ HEADER = ",".join(CSV_COLUMNS)
     (HEADER.rsplit(",", 1)[0], [r.rsplit(",", 1)[0] for r in GOOD], "missing column.*rating"),
     (HEADER, GOOD[:-1] + ["1,1,desire,3,s2,high"], "line 7: rating 'high' is not a number"),
     (HEADER, GOOD + ["1,1,desire,2,s1,5"], "line 8: duplicate row"),
-    (HEADER, GOOD[:-1], "ragged data: subject s2 has no row for quantity desire, scenario 1, option 3"),
+    (HEADER, GOOD[:-1], "ragged data: subject 's2' has no row for quantity desire, scenario 1, option 3"),
     (HEADER, GOOD[:-1] + ["1,1,desire,4,s2,3"], "option 1..3"),
     (HEADER, GOOD[:-1] + ["1,1,world,3,s2,3"], "quantity 'world' is not one of desire, belief"),
     (HEADER, GOOD[:-1] + ["2,1,world,3,s2,3"], "one experiment per file"),

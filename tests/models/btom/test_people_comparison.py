@@ -14,11 +14,11 @@ import numpy as np
 import pytest
 import scipy.io
 
-from ppl_ige.models.btom.against_people import correlation_with_people, people_summary
 from ppl_ige.models.btom.data import load_exp1, load_exp2, load_motion_heuristic, load_people
-from ppl_ige.models.btom.fetch import fetch_release
-from ppl_ige.models.btom.people_comparison import EXP1_GROUPS, compare_with_people, model_predictions
-from ppl_ige.models.btom.release import STIMULI_MAT
+from ppl_ige.models.btom.data.fetch import fetch_release
+from ppl_ige.models.btom.data.release import STIMULI_MAT
+from ppl_ige.models.btom.people.against import correlation_with_people, people_summary
+from ppl_ige.models.btom.people.comparison import EXP1_GROUPS, compare_with_people, model_predictions
 from ppl_ige.models.cli import main
 
 RELEASE_DIR = Path(os.environ.get("PPL_IGE_BTOM_RELEASE", "/nonexistent"))
@@ -133,7 +133,7 @@ def test_exp2_reproduces_the_published_correlation(converted, plans):
 
 def test_no_resamples_no_intervals_anywhere(converted, plans):
     """``n_boot = 0``: every interval None (JSON null), the plots without them."""
-    from ppl_ige.models.btom.people_plots import plot_group_bars, plot_scatter
+    from ppl_ige.models.btom.people.plots import plot_group_bars, plot_scatter
 
     data = load_exp2(converted)
     comparison = compare_with_people(2, load_people(2, converted), data, betas=(1.5,), n_boot=0, store=plans)

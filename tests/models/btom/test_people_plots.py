@@ -1,4 +1,4 @@
-"""The pictures of models against people (:mod:`ppl_ige.models.btom.people_plots`) on small
+"""The pictures of models against people (:mod:`ppl_ige.models.btom.people.plots`) on small
 synthetic comparisons: what each panel draws is the data it should draw."""
 
 import numpy as np
@@ -6,10 +6,10 @@ import pytest
 from matplotlib.container import BarContainer
 from matplotlib.figure import Figure
 
-from ppl_ige.models.btom.against_people import bootstrap_summaries
-from ppl_ige.models.btom.people import OPTION_NAMES, People
-from ppl_ige.models.btom.people_comparison import EXP1_GROUPS, PeopleComparison
-from ppl_ige.models.btom.people_plots import plot_group_bars, plot_scatter
+from ppl_ige.models.btom.data.judgments import OPTION_NAMES, People
+from ppl_ige.models.btom.people.against import bootstrap_summaries
+from ppl_ige.models.btom.people.comparison import EXP1_GROUPS, PeopleComparison
+from ppl_ige.models.btom.people.plots import plot_group_bars, plot_scatter
 
 N_BOOT = 50
 MODELS = ("btom", "no-cost")

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from ppl_ige.models.btom.data import EXP1_FILES, EXP2_FILES, load_exp1, load_exp2
-from ppl_ige.models.btom.release import (
+from ppl_ige.models.btom.data.release import (
     EXP1_RESULTS_MAT,
     PERCEPTS_MAT,
     RELEASE_SHA256,

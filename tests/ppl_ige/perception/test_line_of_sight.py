@@ -5,7 +5,7 @@ import pytest
 import torch
 
 from ppl_ige.models.btom.data import load_exp1
-from ppl_ige.models.btom.trucks_world import TruckWorlds
+from ppl_ige.models.btom.trucks.world import TruckWorlds
 from ppl_ige.perception import percepts_of_hidden_spot, visibility_map, visible_fraction
 
 

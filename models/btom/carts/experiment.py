@@ -7,11 +7,11 @@ from __future__ import annotations
 
 import ppl_ige as ige
 
-from .carts_model import arrangement_probs, observer
-from .carts_world import CartScene
-from .data import Exp2Data, load_exp2
-from .lesions import check_model
-from .results import check_betas, pearson, run_scenarios
+from ..data.files import Exp2Data, load_exp2
+from ..lesions import check_model
+from ..results import check_betas, pearson, run_scenarios
+from .model import arrangement_probs, observer
+from .world import CartScene
 
 __all__ = ["run_experiment2", "correlation_with_reference"]
 
@@ -20,13 +20,13 @@ def run_experiment2(beta=1.5, model: str = "btom", scenario_ids=None, *, scenari
                     data: Exp2Data | None = None, store: dict | None = None, online: bool = False,
                     progress: bool = False):
     """Experiment 2's posteriors over the arrangements for one beta or a list of betas (the plan
-    computed once), by :func:`ppl_ige.inference.enumerate` of :func:`~.carts_model.observer`
+    computed once), by :func:`ppl_ige.inference.enumerate` of :func:`~.carts.model.observer`
     under ``model``'s lesion.
 
-    The arguments are those of :func:`~.trucks_experiment.run_experiment1` (the same runner,
+    The arguments are those of :func:`~.trucks.experiment.run_experiment1` (the same runner,
     :func:`~.results.run_scenarios`), for Experiment 2: the authors' fit to people is beta
     1.5, ``scenario_ids`` default to all 19, ``scenarios`` are
-    :class:`~.carts_world.CartScenario` objects (e.g. from :func:`~.carts_world.make_scenario`)
+    :class:`~.carts.world.CartScenario` objects (e.g. from :func:`~.carts.world.make_scenario`)
     and ``data`` is :class:`~.data.Exp2Data`. ``store`` None plans afresh.
 
     :param online: also give the posterior after every action (each scenario's ``"online":
@@ -35,7 +35,7 @@ def run_experiment2(beta=1.5, model: str = "btom", scenario_ids=None, *, scenari
         beta, in order) for a list.
     :raises ValueError: a bad beta, model or scenario id.
     """
-    from ppl_ige.inference import enumerate as enumerate_posterior
+    from ppl_ige.inference import enumerate_posterior
 
     betas, several = check_betas(beta)
     check_model(model)

@@ -10,8 +10,8 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 
-from .trucks_model import FilterResult, FoodTruckScene
-from .trucks_world import TRUCKS, WORLDS, Scenario
+from .model import FilterResult, FoodTruckScene
+from .world import TRUCKS, WORLDS, Scenario
 
 __all__ = ["draw_grid", "plot_scenario", "plot_online"]
 

@@ -5,7 +5,7 @@ The release (Baker, Jara-Ettinger, Saxe & Tenenbaum 2017; GitHub repository clba
 (:data:`RELEASE_URL`), or from a local copy laid out as the repository (``source=``). Every
 release file read is checked against :data:`.release.RELEASE_SHA256`, converted
 (:func:`.release.convert_release`) and written, all or nothing, into the data directory
-(default :func:`.data.user_data_dir`, where :func:`.data.find_data_dir` looks).
+(default :func:`.data.files.user_data_dir`, where :func:`.data.files.find_data_dir` looks).
 
 The download goes to a temporary directory that is removed afterwards, whatever happens; the
 converted files go to a temporary directory beside the destination that is renamed into place
@@ -46,7 +46,7 @@ def fetch_release(dest: str | os.PathLike | None = None, *, source: str | os.Pat
                   url: str = RELEASE_URL, progress: bool = True, timeout: float = 60.0) -> Path:
     """Download (or read) the release, check it, convert it and store it.
 
-    :param dest: the data directory to create or replace (default :func:`.data.user_data_dir`).
+    :param dest: the data directory to create or replace (default :func:`.data.files.user_data_dir`).
     :param source: a local copy of the release (no network); None downloads ``url``.
     :param url: where the zip archive is (default GitHub's, :data:`RELEASE_URL`).
     :param progress: a tqdm progress bar for the download.
@@ -55,7 +55,7 @@ def fetch_release(dest: str | os.PathLike | None = None, *, source: str | os.Pat
     :raises FetchError: no network, a partial download, a checksum mismatch, or a folder or
         archive that is not the release; nothing is left half-written.
     """
-    from .data import user_data_dir
+    from .files import user_data_dir
 
     dest = Path(dest).expanduser() if dest is not None else user_data_dir()
     if source is not None:

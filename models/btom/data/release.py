@@ -5,8 +5,8 @@ commit :data:`RELEASE_COMMIT`, laid out as in that repository) holds MATLAB ``.m
 :func:`convert_exp1` builds ``exp1_stimuli.json``, ``exp1_percepts.json`` and
 ``exp1_reference_predictions.json`` from them; :func:`convert_exp2` builds
 ``exp2_reference_predictions.json`` and ``exp2_stimuli.json`` (Experiment 2's stimuli exist in
-the release only as MATLAB code, which :mod:`.carts_stimuli` encodes);
-:func:`convert_people` turns people's judgments into the long CSV of :mod:`.people`
+the release only as MATLAB code, which :mod:`.carts.stimuli` encodes);
+:func:`convert_people` turns people's judgments into the long CSV of :mod:`.data.judgments`
 (``exp1_people.csv``, ``exp2_people.csv``); :func:`convert_motion_heuristic` the authors'
 motion-heuristic predictions into ``exp1_motion_heuristic.json`` and
 ``exp2_motion_heuristic.json``. :func:`convert_release` is all of them, with a manifest
@@ -29,9 +29,9 @@ from pathlib import Path
 import numpy as np
 import scipy.io
 
-from .carts_stimuli import exp2_stimuli
-from .data import ANALYSED_EXCLUDED
-from .people import People, load_exp1_people, load_exp2_people, write_people_csv
+from ..carts.stimuli import exp2_stimuli
+from .files import ANALYSED_EXCLUDED
+from .judgments import People, load_exp1_people, load_exp2_people, write_people_csv
 
 __all__ = ["RELEASE_REPOSITORY", "RELEASE_COMMIT", "RELEASE_SHA256", "check_release", "convert_exp1",
            "convert_exp2", "convert_people", "convert_motion_heuristic", "convert_release", "write_converted"]
@@ -263,7 +263,7 @@ def convert_exp1(release_dir: str | os.PathLike) -> dict[str, object]:
 
 def convert_exp2(release_dir: str | os.PathLike) -> dict[str, object]:
     """``exp2_reference_predictions.json`` from ``WhatisWhere/Data/*/results/results.mat``, and
-    ``exp2_stimuli.json`` from :func:`.carts_stimuli.exp2_stimuli` (code, not release files).
+    ``exp2_stimuli.json`` from :func:`.carts.stimuli.exp2_stimuli` (code, not release files).
 
     Each model's ``results`` is (6 arrangements, 19 scenarios in model order, 20 betas),
     reordered to [beta][scenario][arrangement] and rounded to 5 decimals; ``beta_values`` is
@@ -286,8 +286,8 @@ def convert_exp2(release_dir: str | os.PathLike) -> dict[str, object]:
 
 
 def convert_people(release_dir: str | os.PathLike) -> dict[str, object]:
-    """People's judgments of both experiments (:func:`.people.load_exp1_people`,
-    :func:`.people.load_exp2_people`), to be written in the long CSV format.
+    """People's judgments of both experiments (:func:`.data.judgments.load_exp1_people`,
+    :func:`.data.judgments.load_exp2_people`), to be written in the long CSV format.
 
     :returns: {"exp1_people.csv": People, "exp2_people.csv": People}.
     :raises ValueError: from :func:`check_release`, or the loaders' checks of the means.
@@ -340,7 +340,7 @@ def convert_release(release_dir: str | os.PathLike) -> dict[str, object]:
 
 
 def write_converted(objects: dict[str, object], dest_dir: str | os.PathLike) -> Path:
-    """Write each object as file ``dest_dir/<name>``, all or nothing: a :class:`.people.People`
+    """Write each object as file ``dest_dir/<name>``, all or nothing: a :class:`.data.judgments.People`
     in the long CSV format, anything else as JSON.
 
     The files go into a temporary directory beside ``dest_dir``, which then replaces

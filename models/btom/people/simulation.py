@@ -1,5 +1,5 @@
 """Synthetic people whose true correlation with a model is known: the coverage check of
-:func:`.against_people.correlation_with_people`'s interval.
+:func:`.people.against.correlation_with_people`'s interval.
 
 Ratings are made from a known model prediction ``m[s, k]`` (scenario s, option k) with the
 random factors of the real design, a linear mixed model with crossed subjects and scenarios:
@@ -25,14 +25,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .against_people import (
+from ..data.judgments import OPTION_NAMES, People
+from .against import (
     SCALE_MIN,
     _summarize,
     bootstrap_summaries,
     correlation_with_people,
     weighted_pearson,
 )
-from .people import OPTION_NAMES, People
 
 __all__ = ["RatingModel", "noise_levels", "synthetic_people", "true_correlation", "coverage", "INTERVALS"]
 
@@ -41,7 +41,7 @@ INTERVALS = {"two-way basic": (("subjects", "scenarios"), "basic"),
              "subjects basic": (("subjects",), "basic"),
              "subjects percentile": (("subjects",), "percentile")}
 """The intervals compared: name -> (resampled factors, method). "two-way basic" is the default of
-:func:`.against_people.correlation_with_people`; "subjects percentile" the method before issue 27."""
+:func:`.people.against.correlation_with_people`; "subjects percentile" the method before issue 27."""
 
 
 @dataclass(frozen=True)
@@ -93,7 +93,7 @@ def noise_levels(ratings: np.ndarray, predictions: np.ndarray) -> RatingModel:
 def synthetic_people(predictions: np.ndarray, params: RatingModel, n_subjects: int, rng, *,
                      experiment: int = 1, quantity: str = "desire") -> People:
     """People rating scenarios whose model predictions are ``predictions`` (S, K), by the module
-    docstring's model. :returns: :class:`.people.People` with ``quantity`` (n_subjects, S, K)."""
+    docstring's model. :returns: :class:`.data.judgments.People` with ``quantity`` (n_subjects, S, K)."""
     m = np.asarray(predictions, dtype=float)
     shape = (n_subjects,) + m.shape
     beta = params.slope_sd * rng.standard_normal((n_subjects, 1, 1))

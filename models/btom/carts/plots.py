@@ -13,7 +13,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.patches import Rectangle
 
-from .carts_world import LIMBO_ID, CartScenario, CartScene
+from .world import LIMBO_ID, CartScenario, CartScene
 
 __all__ = ["draw_world", "plot_arrangements", "plot_online", "plot_scenario"]
 

@@ -37,8 +37,8 @@ from ppl_ige.agents import BeliefPlan, BeliefSupport, GridBeliefAgent
 from ppl_ige.planning.belief_grid import BeliefGrid
 from ppl_ige.planning.pomdp import GridPOMDP, belief_grid_value_iteration, belief_rewards, belief_transitions
 
-from .data import Exp1Data
-from .trucks_world import ACTIONS, EAT, WORLDS, Scenario, TruckWorlds
+from ..data.files import Exp1Data
+from .world import ACTIONS, EAT, WORLDS, Scenario, TruckWorlds
 
 __all__ = [
     "TruckTask", "FoodTruckScene", "truck_rewards", "plan_food_trucks", "no_cost_planner",

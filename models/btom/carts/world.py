@@ -22,7 +22,7 @@ import torch
 
 from ppl_ige.planning.reachable_beliefs import DeterministicPOMDP, reachable_belief_planner
 
-from .data import Exp2Data
+from ..data.files import Exp2Data
 
 __all__ = [
     "CARTS", "PERCEPT_LABELS", "ACTION_LABELS", "LIMBO_ID", "CASH_ID", "FINISHED_ID", "EAT", "ENTER",
@@ -156,7 +156,7 @@ class CartScene:
 
     @staticmethod
     def from_data(data: Exp2Data) -> "CartScene":
-        """The scene of Experiment 2's stimuli (:func:`.data.load_exp2`).
+        """The scene of Experiment 2's stimuli (:func:`.data.files.load_exp2`).
 
         :raises ValueError: if a stimulus path does not follow the world's moves.
         """
@@ -212,59 +212,79 @@ class CartScene:
 def _build_scene(d: dict) -> CartScene:
     """The scene of the parsed ``exp2_stimuli.json``."""
     free = [c["idx"] for c in d["grid"]["free_cells"]]
-    xy = {c["idx"]: (c["x"], c["y"]) for c in d["grid"]["free_cells"]}
     state_ids = free + [LIMBO_ID, CASH_ID, FINISHED_ID]
     index = {sid: i for i, sid in enumerate(state_ids)}
-    S, A = len(state_ids), len(d["actions"])
-    worlds = d["worlds"]
+    world = _cart_world(d, state_ids, index)
+    task, prior_groups = _cart_task(d)
+    rated = d["rated_arrangements"]
+    scenarios = []
+    for sc in d["scenarios"]:
+        states = tuple(index[sid] for sid in sc["path_states"][:-1])
+        scenarios.append(CartScenario(
+            id=int(sc["id"]), label=sc["model_label"], kind=sc["kind"],
+            phase="train" if sc["kind"] == "train" else "test", states=states,
+            actions=tuple(a - 1 for a in sc["actions"]), action_labels=tuple(sc["action_labels"])))
+    _check_paths(world, scenarios)
+    return CartScene(world=world, task=task, prior_groups=prior_groups, scenarios=tuple(scenarios),
+                     arrangement_ids=tuple(r["id"] for r in rated),
+                     arrangement_labels=tuple(r["arrangement"] for r in rated))
+
+
+def _next_state(d: dict, sid: int, a: int, world: dict, s: int, index: dict, xy: dict) -> tuple[int, int]:
+    """(the state index after action ``a`` in state ``sid`` of ``world``, the cart eaten or -1)."""
+    if sid == LIMBO_ID:
+        return (index[d["entry"]["first_cell"]["idx"]] if a == ENTER else s), -1
+    if sid == CASH_ID or sid == FINISHED_ID:
+        return index[FINISHED_ID], -1
+    if a == EAT:
+        spot = {c["idx"]: str(c["idx"]) for c in d["cart_spots"]}.get(sid)
+        if spot is not None:
+            cart = world["cart_at_spot"][spot]
+            if world["open"][cart]:
+                return index[CASH_ID], CARTS.index(cart)
+        return s, -1
+    if a != ENTER:
+        dx, dy = d["actions"][a]["dxdy"]
+        x, y = xy[sid][0] + dx, xy[sid][1] + dy
+        target = x + d["grid"]["width"] * (y - 1)
+        on_grid = 1 <= x <= d["grid"]["width"] and 1 <= y <= d["grid"]["height"]
+        if on_grid and target in index and target in xy:
+            return index[target], -1
+    return s, -1
+
+
+def _cart_world(d: dict, state_ids: list, index: dict) -> CartWorld:
+    """The moves, percepts and arrangements of the parsed stimuli as :class:`CartWorld` tables."""
+    xy = {c["idx"]: (c["x"], c["y"]) for c in d["grid"]["free_cells"]}
+    S, A, worlds = len(state_ids), len(d["actions"]), d["worlds"]
     W = len(worlds)
     visible = {c["idx"]: c["visible_spot"] for c in d["visibility"]["per_cell"]}
-    spot_of_cell = {c["idx"]: str(c["idx"]) for c in d["cart_spots"]}
-    entry = index[d["entry"]["first_cell"]["idx"]]
-
     next_state = torch.empty(S, A, W, dtype=torch.long)
     cart_eaten = torch.full((S, A, W), -1, dtype=torch.long)
     percept = torch.full((S, W), NOTHING, dtype=torch.long)
     for s, sid in enumerate(state_ids):
-        for a, act in enumerate(d["actions"]):
+        for a in range(A):
             for w, world in enumerate(worlds):
-                nxt = s
-                if sid == LIMBO_ID:
-                    nxt = entry if a == ENTER else s
-                elif sid == CASH_ID or sid == FINISHED_ID:
-                    nxt = index[FINISHED_ID]
-                elif a == EAT:
-                    spot = spot_of_cell.get(sid)
-                    if spot is not None:
-                        cart = world["cart_at_spot"][spot]
-                        if world["open"][cart]:
-                            nxt = index[CASH_ID]
-                            cart_eaten[s, a, w] = CARTS.index(cart)
-                elif a != ENTER:
-                    dx, dy = act["dxdy"]
-                    x, y = xy[sid][0] + dx, xy[sid][1] + dy
-                    target = x + d["grid"]["width"] * (y - 1)
-                    if 1 <= x <= d["grid"]["width"] and 1 <= y <= d["grid"]["height"] and target in index \
-                            and target in xy:
-                        nxt = index[target]
-                next_state[s, a, w] = nxt
+                next_state[s, a, w], cart_eaten[s, a, w] = _next_state(d, sid, a, world, s, index, xy)
         if sid in visible and visible[sid] is not None:
             for w, world in enumerate(worlds):
                 cart = world["cart_at_spot"][str(visible[sid])]
                 closed = cart != "C" and not world["open"][cart]
                 percept[s, w] = {"A": 0, "B": 2, "C": 4}[cart] + int(closed)
-
-    rated = d["rated_arrangements"]
     arrangement = torch.empty(W, dtype=torch.long)
-    for j, r in enumerate(rated):
+    for j, r in enumerate(d["rated_arrangements"]):
         arrangement[torch.tensor(r["worlds"]) - 1] = j
     all_open = torch.tensor([all(wd["open"].values()) for wd in worlds])
     terminal = torch.tensor([sid == FINISHED_ID for sid in state_ids])
-    world = CartWorld(state_ids=torch.tensor(state_ids), next_state=next_state, percept=percept,
-                      cart_eaten=cart_eaten, terminal=terminal, arrangement=arrangement, all_open=all_open)
+    return CartWorld(state_ids=torch.tensor(state_ids), next_state=next_state, percept=percept,
+                     cart_eaten=cart_eaten, terminal=terminal, arrangement=arrangement, all_open=all_open)
 
-    tb = d["true_belief_model_priors"]["priors"]
-    tb_by_arrangement = {r["arrangement"]: r for r in tb}
+
+def _cart_task(d: dict) -> tuple[CartTask, dict]:
+    """The rewards, cost, discount and the agent's candidate priors (one table, its groups'
+    (start, count) rows in ``prior_groups``)."""
+    rated = d["rated_arrangements"]
+    tb_by_arrangement = {r["arrangement"]: r for r in d["true_belief_model_priors"]["priors"]}
     groups = {
         "test": [p["dist"] for p in d["agent_priors"]["priors"]],
         "train": [p["dist"] for p in d["agent_priors_train"]["priors"]],
@@ -279,18 +299,7 @@ def _build_scene(d: dict) -> CartScene:
     priors = priors / priors.sum(-1, keepdim=True)
     task = CartTask(rewards=torch.tensor([d["rewards"][c] for c in CARTS], dtype=torch.float64),
                     cost=float(d["action_cost"]["BToM"]), discount=float(d["discount"]), priors=priors)
-
-    scenarios = []
-    for sc in d["scenarios"]:
-        states = tuple(index[sid] for sid in sc["path_states"][:-1])
-        scenarios.append(CartScenario(
-            id=int(sc["id"]), label=sc["model_label"], kind=sc["kind"],
-            phase="train" if sc["kind"] == "train" else "test", states=states,
-            actions=tuple(a - 1 for a in sc["actions"]), action_labels=tuple(sc["action_labels"])))
-    _check_paths(world, scenarios)
-    return CartScene(world=world, task=task, prior_groups=prior_groups, scenarios=tuple(scenarios),
-                     arrangement_ids=tuple(r["id"] for r in rated),
-                     arrangement_labels=tuple(r["arrangement"] for r in rated))
+    return task, prior_groups
 
 
 def _check_paths(world: CartWorld, scenarios) -> None:

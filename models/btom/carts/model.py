@@ -29,7 +29,7 @@ import torch
 import ppl_ige as ige
 from ppl_ige.planning.reachable_beliefs import BeliefSpacePlan, reachable_belief_planner
 
-from .carts_world import CartScenario, CartScene, CartTask, CartWorld
+from .world import CartScenario, CartScene, CartTask, CartWorld
 
 __all__ = ["CartAgent", "observer", "arrangement_probs", "true_belief_transition", "no_cost_planner"]
 
@@ -37,7 +37,9 @@ __all__ = ["CartAgent", "observer", "arrangement_probs", "true_belief_transition
 class CartAgent:
     """The agent as the observer models it: a plan (Q over reachable belief x state), a
     softmax temperature β, and its belief transitions. Beliefs are indices into
-    ``plan.beliefs`` (integer tensors that broadcast over enumeration dimensions).
+    ``plan.beliefs`` (integer tensors that broadcast over enumeration dimensions). It is an
+    :class:`~ppl_ige.protocols.Agent`, as the food trucks' :class:`~ppl_ige.agents.GridBeliefAgent`
+    is, and its POMDP (:meth:`.world.CartWorld.pomdp`) a :class:`~ppl_ige.protocols.POMDP`.
 
     :param scene: the scene (its world and prior groups).
     :param plan: the solved belief-space plan.
@@ -59,7 +61,7 @@ class CartAgent:
 
     def percept_distribution(self, state: int, world: torch.Tensor) -> dist.Delta:
         """What the agent sees in ``state``: a point mass on one of
-        :data:`~.carts_world.PERCEPT_LABELS`, batch shape = world.shape."""
+        :data:`~.carts.world.PERCEPT_LABELS`, batch shape = world.shape."""
         return dist.Delta(self.scene.world.percept[state][world])
 
     def belief_transition(self, belief: torch.Tensor, state: int, world: torch.Tensor) -> dist.Delta:

@@ -4,10 +4,10 @@ heuristic (from their release) as a reference row.
 
 For each model and quantity (Experiment 1: desires and beliefs; Experiment 2: the six cart
 arrangements, "world"): Pearson r with people's mean judgments over the analysed scenarios at
-one beta (:func:`.against_people.correlation_with_people`), with a 95% basic interval from a
+one beta (:func:`.people.against.correlation_with_people`), with a 95% basic interval from a
 bootstrap over subjects and scenarios together, and the beta of a grid that maximizes r, with
-its bootstrap interval (:func:`.against_people.best_beta`), both in-sample; and that best beta
-out of sample (:func:`.people_cv.cross_validated_beta`): fitted on half the subjects and scored
+its bootstrap interval (:func:`.people.against.best_beta`), both in-sample; and that best beta
+out of sample (:func:`.people.cv.cross_validated_beta`): fitted on half the subjects and scored
 on the other half, fitted on some scenarios and scored on the left-out ones (Experiment 1's seven
 groups, Experiment 2's single scenarios), and both together, beside the reported beta's r on the
 same evaluation data. The models run once per model at every beta of the grid (one plan, then
@@ -23,15 +23,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .against_people import (
-    analysed_scenarios,
-    best_beta,
-    bootstrap_summaries,
-    correlation_with_people,
-    exp2_in_release_order,
-)
-from .people import People
-from .people_cv import cross_validated_beta
+from ..data.files import exp2_in_release_order
+from ..data.judgments import People
+from .against import analysed_scenarios, best_beta, bootstrap_summaries, correlation_with_people
+from .cv import cross_validated_beta
 
 __all__ = ["MODELS", "REFERENCE_ROW", "QUANTITIES", "DEFAULT_BETA", "BETA_GRID", "EXP1_GROUPS",
            "PeopleComparison", "model_predictions", "compare_with_people"]
@@ -71,15 +66,15 @@ class PeopleComparison:
     :param quantities: ``("desire", "belief")`` or ``("world",)``.
     :param predictions: model -> quantity -> (S, options) array, the model at ``betas[model]``.
     :param people_means: quantity -> (S, options), people's summary (the mean rating, or for a
-        distribution the normalized mean: :func:`.against_people.people_summary`).
+        distribution the normalized mean: :func:`.people.against.people_summary`).
     :param people_boot: quantity -> (n_boot, S, options), the same summary in each bootstrap
         resample of the subjects (the spread of any aggregate of ``people_means``; empty for
         ``n_boot = 0``).
     :param stats: model -> quantity -> ``{"r", "ci", "boot_rank", "best_beta", "best_beta_ci",
         "r_by_beta", "cv"}``: r at ``betas[model]``, its interval (None for ``n_boot = 0``) and the
-        fraction of resampled r below it (:func:`.against_people.correlation_with_people`), the in-sample
+        fraction of resampled r below it (:func:`.people.against.correlation_with_people`), the in-sample
         best beta and its interval, r at every beta, and ``cv`` the out-of-sample figures of
-        :func:`.people_cv.cross_validated_beta` with ``fixed`` the predictions at the reported
+        :func:`.people.cv.cross_validated_beta` with ``fixed`` the predictions at the reported
         beta (for the motion heuristic, which has no beta, the same evaluation data scored at
         its only predictions; best_beta, best_beta_ci and r_by_beta None).
     :param betas: model -> the beta of ``predictions`` and ``r`` (None for the motion heuristic).
@@ -142,9 +137,9 @@ def model_predictions(experiment: int, model: str, betas: Sequence[float], data,
     """
     betas = [float(b) for b in betas]
     if experiment == 1:
-        from .trucks_experiment import run_experiment1 as run
+        from ..trucks.experiment import run_experiment1 as run
     else:
-        from .carts_experiment import run_experiment2 as run
+        from ..carts.experiment import run_experiment2 as run
     results = run(betas, model=model, data=data, store=store, progress=progress)
     return {b: predictions_in_people_order(experiment, r, data) for b, r in zip(betas, results)}
 
@@ -192,14 +187,14 @@ def compare_with_people(experiment: int, people: People, data, *, beta: float | 
     """Every model against people's judgments (module docstring).
 
     :param experiment: 1 or 2.
-    :param people: people's ratings of that experiment (:mod:`.people`).
-    :param data: that experiment's data (:func:`.data.load_exp1` / :func:`.data.load_exp2`).
+    :param people: people's ratings of that experiment (:mod:`.data.judgments`).
+    :param data: that experiment's data (:func:`.data.files.load_exp1` / :func:`.data.files.load_exp2`).
     :param beta: the beta at which r is reported (default :data:`DEFAULT_BETA`); run besides
         the grid if it is not on it.
     :param betas: the grid searched for the best beta (default :data:`BETA_GRID`).
     :param models: which of :data:`MODELS` to run.
     :param motion_heuristic: quantity -> predictions in people's scenario order (the release's
-        motion heuristic, :func:`.data.load_motion_heuristic`), or None to leave that row out.
+        motion heuristic, :func:`.data.files.load_motion_heuristic`), or None to leave that row out.
     :param n_boot: bootstrap resamples (subjects and scenarios); 0: no intervals. ``seed``: their seed.
     :param store: a plan cache store shared across the models' runs.
     :param progress: progress bars for the model runs.
@@ -207,8 +202,8 @@ def compare_with_people(experiment: int, people: People, data, *, beta: float | 
     :raises ValueError: people of another experiment or without the needed quantities, an
         unknown model, or a bad beta.
     """
-    from .lesions import check_model
-    from .results import check_betas
+    from ..lesions import check_model
+    from ..results import check_betas
 
     _check_options(people, experiment)
     for model in models:

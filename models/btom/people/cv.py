@@ -2,7 +2,7 @@
 
 Baker et al. (2017) chose beta as the value of a grid whose predictions correlate best with
 people's mean judgments, and reported r at that beta on the same people and scenarios: an
-in-sample figure (:func:`.against_people.best_beta`). Here the fit and the score use disjoint
+in-sample figure (:func:`.people.against.best_beta`). Here the fit and the score use disjoint
 data, chosen by seeded rules fixed before looking at any result:
 
 - **subjects**: ``splits`` seeded random halves of the subjects (``numpy.random.default_rng([seed,
@@ -16,8 +16,8 @@ data, chosen by seeded rules fixed before looking at any result:
 - **both**: the two together, the strictest: fitted on the tuning half and the training folds,
   scored on the evaluation half over the held-out folds' pooled predictions.
 
-Every r is :func:`.against_people.weighted_pearson` of the flattened (scenarios, options)
-values, people summarized as :func:`.against_people.people_summary` does.
+Every r is :func:`.people.against.weighted_pearson` of the flattened (scenarios, options)
+values, people summarized as :func:`.people.against.people_summary` does.
 """
 
 from __future__ import annotations
@@ -26,8 +26,8 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from .against_people import BETA_FREE_TOLERANCE, _model_rows, _scenarios, subject_summary, weighted_pearson
-from .people import People
+from ..data.judgments import People
+from .against import BETA_FREE_TOLERANCE, _model_rows, _scenarios, subject_summary, weighted_pearson
 
 __all__ = ["CV_SEED", "CV_SPLITS", "subject_halves", "scenario_folds", "cross_validated_beta"]
 
@@ -94,7 +94,7 @@ def cross_validated_beta(predictions_by_beta: Mapping, people: People, quantity:
     """The best beta fitted and scored on disjoint subjects, scenarios, or both (module docstring).
 
     :param predictions_by_beta: beta -> predictions, each as ``model`` of
-        :func:`.against_people.correlation_with_people`.
+        :func:`.people.against.correlation_with_people`.
     :param people, quantity, scenarios: as there.
     :param folds: the leave-out folds of scenarios (:func:`scenario_folds`; default each alone).
     :param splits, seed: the subject halvings (:func:`subject_halves`).

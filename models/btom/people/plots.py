@@ -1,4 +1,4 @@
-"""Pictures of models against people's judgments (:class:`.people_comparison.PeopleComparison`):
+"""Pictures of models against people's judgments (:class:`.people.comparison.PeopleComparison`):
 Baker et al. 2017, the scatter plots and bar charts of Experiments 1 and 2.
 
 - :func:`plot_scatter`: each model's predictions against people's mean judgments, one panel per
@@ -51,7 +51,7 @@ def plot_scatter(comparison, path=None) -> Figure:
     ``comparison.people_means[quantity]``; a least-squares line; the title gives r and its 95%
     interval from ``comparison.stats``.
 
-    :param comparison: a :class:`.people_comparison.PeopleComparison`.
+    :param comparison: a :class:`.people.comparison.PeopleComparison`.
     :param path: where to save the figure (PNG etc.), or None.
     :returns: the figure, len(models) x len(quantities) axes.
     """
@@ -109,7 +109,7 @@ def plot_group_bars(comparison, models=("btom",), path=None) -> Figure:
     replicates of the same mean; none without replicates) and of each chosen model stand side by
     side per option; one legend for the figure.
 
-    :param comparison: a :class:`.people_comparison.PeopleComparison`.
+    :param comparison: a :class:`.people.comparison.PeopleComparison`.
     :param models: the models shown beside people (names in ``comparison.predictions``).
     :param path: where to save the figure, or None.
     :returns: the figure.

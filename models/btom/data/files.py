@@ -23,7 +23,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 __all__ = ["find_data_dir", "user_data_dir", "DataNotFound", "read_json", "load_exp1", "Exp1Data",
-           "load_exp2", "Exp2Data", "load_people", "load_motion_heuristic", "ANALYSED_EXCLUDED"]
+           "load_exp2", "Exp2Data", "load_people", "load_motion_heuristic", "ANALYSED_EXCLUDED",
+           "exp2_in_release_order", "check_people", "parse_scale"]
 
 ENV_VAR = "PPL_IGE_DATA"
 EXP1_FILES = ("exp1_stimuli.json", "exp1_percepts.json", "exp1_reference_predictions.json")
@@ -87,8 +88,8 @@ def find_data_dir(explicit: str | os.PathLike | None = None) -> Path:
 
 def read_json(path: str | os.PathLike, needed_by: str = "") -> dict:
     """One data file, parsed and checked whole against its format's schema
-    (:data:`.data_schemas.DATA_FILE_SCHEMAS`, by file name, and
-    :func:`.data_schemas.check_cross_references`) before any model reads it. A file of another
+    (:data:`.data.checks.DATA_FILE_SCHEMAS`, by file name, and
+    :func:`.data.checks.check_cross_references`) before any model reads it. A file of another
     name is only read strictly (no NaN, Infinity or repeated keys).
 
     :param path: the file.
@@ -103,7 +104,7 @@ def read_json(path: str | os.PathLike, needed_by: str = "") -> dict:
     """
     from ppl_ige.validation import read_json_file
 
-    from .data_schemas import DATA_FILE_SCHEMAS, check_cross_references
+    from .checks import DATA_FILE_SCHEMAS, check_cross_references
 
     path = Path(path)
     if not path.is_file():
@@ -227,7 +228,7 @@ def load_exp2(data_dir: str | os.PathLike | None = None) -> Exp2Data:
 
 def load_people(experiment: int, data_dir: str | os.PathLike | None = None,
                 path: str | os.PathLike | None = None, scale: tuple | None = None):
-    """People's judgments of one experiment, in the long CSV format (:mod:`.people`), checked
+    """People's judgments of one experiment, in the long CSV format (:mod:`.data.judgments`), checked
     before any model runs (:func:`check_people`).
 
     :param experiment: 1 or 2.
@@ -238,12 +239,12 @@ def load_people(experiment: int, data_dir: str | os.PathLike | None = None,
         experiment's, :data:`RATING_SCALES`); ratings on another scale are mapped linearly onto
         the experiment's, so the comparison's normalization (the scale's bottom subtracted)
         means what it means for the release.
-    :returns: :class:`.people.People`.
+    :returns: :class:`.data.judgments.People`.
     :raises DataNotFound: no such file (one line, saying how to get one).
     :raises ValueError: a file that is not in the format, or of the other experiment, or that
         fails :func:`check_people`.
     """
-    from .people import read_people_csv
+    from .judgments import read_people_csv
 
     if path is None:
         path = find_data_dir(data_dir) / PEOPLE_FILES[experiment]
@@ -283,7 +284,10 @@ def check_people(people, path, scale: tuple | None = None):
     """People's judgments checked before any model runs, on the experiment's scale.
 
     Checks, each a one-line ``ValueError`` naming the file: every scenario 1..N of the
-    experiment rated (:data:`SCENARIO_COUNTS`); every rating on the scale (the declared
+    experiment rated (:data:`SCENARIO_COUNTS`: ``--compare-people`` reproduces the paper's
+    measure, an r over the whole design with a bootstrap over its scenarios, so a subset is
+    refused here with a pointer to the fit, :mod:`ppl_ige.models.btom.fit`, which takes any
+    subset and reports the scenarios it used); every rating on the scale (the declared
     ``scale``, else :data:`RATING_SCALES`); ratings that vary (a correlation with all-equal
     ratings is undefined); for a quantity rated as a distribution (Experiment 1's beliefs,
     Experiment 2's arrangements), every scenario with a mean above the scale's bottom (its
@@ -295,7 +299,7 @@ def check_people(people, path, scale: tuple | None = None):
     """
     import numpy as np
 
-    from .people import People
+    from .judgments import People
 
     e = people.experiment
     lo, hi = RATING_SCALES[e]
@@ -305,7 +309,8 @@ def check_people(people, path, scale: tuple | None = None):
     if missing:
         raise ValueError(f"{path}: no ratings of scenario{'s' if len(missing) > 1 else ''} "
                          f"{', '.join(map(str, missing[:10]))}{' ...' if len(missing) > 10 else ''}: "
-                         f"Experiment {e} has scenarios 1..{SCENARIO_COUNTS[e]}, and each is compared")
+                         f"Experiment {e} has scenarios 1..{SCENARIO_COUNTS[e]}, and the comparison with the "
+                         "paper's needs each (`ppl-ige fit food-trucks --people FILE` fits any subset)")
     ratings = {}
     for q, r in people.ratings.items():
         r = np.asarray(r, dtype=float)
@@ -360,6 +365,21 @@ def load_motion_heuristic(experiment: int, data_dir: str | os.PathLike | None = 
     raw = read_json(path)
     if experiment == 1:
         return {q: np.asarray(raw[q], dtype=float) for q in ("desire", "belief")}
-    from .against_people import exp2_in_release_order
-
     return {"world": exp2_in_release_order(raw["world"], stimuli)}
+
+
+def exp2_in_release_order(predictions, stimuli: dict):
+    """Experiment 2 predictions in the model's scenario order, rearranged into the release's
+    (the order of :func:`.judgments.load_exp2_people`'s scenarios 1..19).
+
+    :param predictions: (19, 6), row m-1 = model scenario m (``exp2_stimuli.json`` ``scenarios``).
+    :param stimuli: the parsed ``exp2_stimuli.json`` (its ``presentation_order``).
+    :returns: (19, 6), row r-1 = release scenario r.
+    """
+    import numpy as np
+
+    predictions = np.asarray(predictions, dtype=float)
+    rows = np.asarray(stimuli["presentation_order"]["csv_row_of_model_scenario"]) - 1
+    out = np.empty_like(predictions)
+    out[rows] = predictions
+    return out

@@ -23,7 +23,7 @@ so the resampled r sit below the estimate as the estimate sits below the populat
 issue that brought this in found Experiment 1's r at the 74th-80th percentile of its bootstrap):
 the basic interval reflects that shift back, the percentile interval keeps it. Basic rather than
 BCa because BCa's acceleration needs a jackknife, which has no standard form for a crossed
-two-factor design; on z because r is bounded and skewed. :mod:`.people_simulation` checks the
+two-factor design; on z because r is bounded and skewed. :mod:`.people.simulation` checks the
 coverage where the true r is known (benchmarks/bench_people.py, RESULTS.md).
 """
 
@@ -33,11 +33,14 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from .data import ANALYSED_EXCLUDED
-from .people import People
+from ..data.files import (
+    ANALYSED_EXCLUDED,
+    exp2_in_release_order,  # noqa: F401 - its old place (ppl_ige.models.btom.against_people)
+)
+from ..data.judgments import People
 
 __all__ = ["SCALE_MIN", "RESAMPLED", "CI_METHODS", "analysed_scenarios", "people_summary",
-           "correlation_with_people", "best_beta", "exp2_in_release_order", "bootstrap_summaries",
+           "correlation_with_people", "best_beta", "bootstrap_summaries",
            "scenario_weights", "weighted_pearson"]
 
 BETA_FREE_TOLERANCE = 1e-9
@@ -62,21 +65,6 @@ def analysed_scenarios(people: People) -> list[int]:
     if people.experiment == 1:
         return [s for s in people.scenarios if s not in ANALYSED_EXCLUDED]
     return list(people.scenarios)
-
-
-def exp2_in_release_order(predictions, stimuli: dict) -> np.ndarray:
-    """Experiment 2 predictions in the model's scenario order, rearranged into the release's
-    (the order of :func:`.people.load_exp2_people`'s scenarios 1..19).
-
-    :param predictions: (19, 6), row m-1 = model scenario m (``exp2_stimuli.json`` ``scenarios``).
-    :param stimuli: the parsed ``exp2_stimuli.json`` (its ``presentation_order``).
-    :returns: (19, 6), row r-1 = release scenario r.
-    """
-    predictions = np.asarray(predictions, dtype=float)
-    rows = np.asarray(stimuli["presentation_order"]["csv_row_of_model_scenario"]) - 1
-    out = np.empty_like(predictions)
-    out[rows] = predictions
-    return out
 
 
 def _weighted_means(ratings: np.ndarray, weights: np.ndarray) -> np.ndarray:
@@ -262,7 +250,7 @@ def correlation_with_people(model, people: People, quantity: str, scenarios: Seq
 
     :param model: the model's predictions, (len(people.scenarios), options) in people's scenario
         order, or a mapping scenario number -> (options,).
-    :param people: :class:`.people.People`.
+    :param people: :class:`.data.judgments.People`.
     :param quantity: "desire" or "belief" (Experiment 1), "world" (Experiment 2).
     :param scenarios: the scenario numbers compared (default :func:`analysed_scenarios`).
     :param n_boot: bootstrap resamples; 0: no interval (``ci`` None).
@@ -299,7 +287,7 @@ def best_beta(predictions_by_beta: Mapping, people: People, quantity: str,
     The interval is the basic interval on log beta, ``exp(2 log b_hat - q)`` for the 97.5% and
     2.5% quantiles ``q`` of the resamples' log argmax (each resample recomputes every beta's r
     with the same subjects and scenarios), clipped to the grid's range. In-sample: the people
-    the beta is fitted to are the people it is scored on; :func:`.people_cv.cross_validated_beta`
+    the beta is fitted to are the people it is scored on; :func:`.people.cv.cross_validated_beta`
     scores it on others.
 
     :param predictions_by_beta: beta -> the model's predictions at that beta, each as ``model``

@@ -10,11 +10,11 @@ from __future__ import annotations
 
 import ppl_ige as ige
 
-from .data import Exp1Data, load_exp1
-from .lesions import check_model
-from .results import check_betas, pearson, run_scenarios
-from .trucks_model import FoodTruckScene, forward_filter, plan_food_trucks
-from .trucks_world import stimulus_scenario
+from ..data.files import Exp1Data, load_exp1
+from ..lesions import check_model
+from ..results import check_betas, pearson, run_scenarios
+from .model import FoodTruckScene, forward_filter, plan_food_trucks
+from .world import stimulus_scenario
 
 __all__ = ["run_experiment1", "correlation_with_reference"]
 
@@ -24,15 +24,15 @@ def run_experiment1(beta=2.5, model: str = "btom", scenario_ids=None, *, scenari
                     progress: bool = False):
     """Experiment 1's posteriors for one beta or a list of betas (the plan computed once).
 
-    Each scenario runs :func:`~.trucks_model.forward_filter` (the exact posterior of the
+    Each scenario runs :func:`~.trucks.model.forward_filter` (the exact posterior of the
     observer program) under ``model``'s lesion.
 
     :param beta: a number, or a list of numbers (> 0); the authors' fit to people is 2.5.
     :param model: "btom", "true-belief" or "no-cost".
     :param scenario_ids: stimuli ids (default: all 78, in file order).
-    :param scenarios: :class:`~.trucks_world.Scenario` objects to run instead (e.g. a path of
-        one's own from :func:`~.trucks_world.scenario_from_path`).
-    :param data_dir: where the data are (see :func:`.data.find_data_dir`), unless ``data``.
+    :param scenarios: :class:`~.trucks.world.Scenario` objects to run instead (e.g. a path of
+        one's own from :func:`~.trucks.world.scenario_from_path`).
+    :param data_dir: where the data are (see :func:`.data.files.find_data_dir`), unless ``data``.
     :param world: what the hidden spot holds (0-based), overriding each stimulus' true world.
     :param data: Experiment 1's data, already loaded.
     :param store: a plan cache store (``ige.handlers.cache(store=...)``) to reuse across calls;

@@ -1,0 +1,25 @@
+"""The models held against people's judgments (Baker et al. 2017's measure and more):
+:mod:`.against` (people's summary, r, the crossed bootstrap), :mod:`.cv` (beta chosen on other
+subjects), :mod:`.comparison` (every model against people, what ``--compare-people`` runs),
+:mod:`.simulation` (simulated people where the true r is known), :mod:`.plots`.
+
+People's judgments themselves (the long CSV format, :class:`~ppl_ige.models.btom.data.judgments.People`)
+are data: :mod:`ppl_ige.models.btom.data.judgments`. This package was the module of that format;
+its names still resolve here for one release, with a ``DeprecationWarning``.
+"""
+
+_JUDGMENTS = ("People", "OPTION_NAMES", "CSV_COLUMNS", "load_exp1_people", "load_exp2_people",
+              "write_people_csv", "read_people_csv", "MAX_JUDGMENT_ROWS")
+"""The old module's public names, now :mod:`ppl_ige.models.btom.data.judgments`'s."""
+
+
+def __getattr__(name):
+    if name in _JUDGMENTS:
+        from .. import _moved
+        from ..data import judgments
+
+        if hasattr(judgments, name):
+            _moved.warn_moved(f"{__name__}.{name}", f"{judgments.__name__}.{name}", __file__)
+            globals()[name] = getattr(judgments, name)      # once: \`from . import X\` asks twice
+            return globals()[name]
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
