@@ -12,6 +12,11 @@ The free parameters of :class:`~.person_scene.PersonScene` and why each is fitte
   trapezoidal profile; low, a bell); a grid of three values.
 - ``effort``: the cost's effort-accuracy trade-off (``ReachTask.control_weight`` against
   the position weight 100); a grid of three values.
+- ``path_offset`` (metres) and ``path_offset_weight``: how the person's hand paths curve (the
+  hand lifts and swings out before it comes down on an item). The offset is the moment
+  estimate of :mod:`.person_path` (where the hand is off the straight line half way along it,
+  from the demonstrations alone, before anything else is fitted); its weight, how firmly each
+  plan is held to it, is a grid of three values like the shapes below.
 - ``fitts`` ``a``, ``b``, ``log_std``: the duration prior (Fitts' law and its spread), the
   timing the model expects before the hand shows it; sampled by NUTS
   (:func:`ppl_ige.goals.timing.fit.fit_duration_prior`).
@@ -21,9 +26,9 @@ onset and duration enumerated (:mod:`ppl_ige.goals.timing.fit`). Noise and shape
 plans and the filter, which are computed per recording, so they are fitted by profile
 likelihood on grids (coordinate ascent: noise, then damping, then effort, on a subset of
 ``search_recordings`` recordings; then the noise again on a finer grid over every
-recording, refined by a parabola in log scale), with intervals from a bootstrap over
-recordings (the basic bootstrap interval, which corrects the percentile interval's bias);
-the duration prior, given the others, by NUTS over every recording.
+recording, refined by a parabola in log scale; the path offset's weight is a shape), with
+intervals from a bootstrap over recordings (the basic bootstrap interval, which corrects the
+percentile interval's bias); the duration prior, given the others, by NUTS over every recording.
 """
 
 from __future__ import annotations
@@ -45,6 +50,7 @@ SHAPE_STEP = 3.0
 """The factor by which a shape grid (damping, effort) grows past an edge that is its best point."""
 MAX_SHAPE_EXTENSIONS = 2
 EFFORT_GRID = (0.1, 1.0, 10.0)
+VIA_WEIGHT_GRID = (10.0, 100.0, 1000.0)
 FINE_STEPS = np.array([0.7, 1.0, 1.4])
 """The finer noise grid over every recording: the search's best values times these."""
 MAX_RECENTRES = 6
@@ -52,23 +58,32 @@ MAX_RECENTRES = 6
 move computes only the grid's new cells: plans and tables are memoized)."""
 
 
-def _scene_for(base: PersonScene, demo, damping: float, effort: float) -> PersonScene:
+SHAPES = ("damping", "effort", "path_offset_weight")
+"""The shape parameters, searched on grids in this order."""
+
+
+def _shape_of(scene: PersonScene) -> dict:
+    return {"damping": scene.hand.damping, "effort": scene.effort,
+            "path_offset_weight": scene.path_offset_weight}
+
+
+def _scene_for(base: PersonScene, demo, shape: dict) -> PersonScene:
     """The one-item scene of a demonstration: placed on it, its labelled item the only goal."""
     placed = base.placed(demo.observed)
     return dataclasses.replace(
         placed,
         targets=base.targets[demo.item : demo.item + 1],
         target_names=None,
-        hand=dataclasses.replace(base.hand, damping=float(damping)),
-        effort=float(effort),
+        hand=dataclasses.replace(base.hand, damping=float(shape["damping"])),
+        effort=float(shape["effort"]),
+        path_offset_weight=float(shape["path_offset_weight"]),
     )
 
 
 def recording_tables(
     base: PersonScene,
     demos,
-    damping: float,
-    effort: float,
+    shape: dict,
     sigmas,
     controls,
     progress: bool = False,
@@ -77,8 +92,9 @@ def recording_tables(
 ):
     """Each demonstration's log-likelihood tables under its labelled item.
 
-    :param memo: a dict kept across calls of one fit: each recording's plans (per damping and
-        effort) and tables (per noise) are computed once, however often a grid asks for them.
+    :param shape: ``{"damping", "effort", "path_offset_weight"}`` (:data:`SHAPES`).
+    :param memo: a dict kept across calls of one fit: each recording's plans (per shape) and
+        tables (per noise) are computed once, however often a grid asks for them.
     :returns: ``(tables, distances)``: (R, len(sigmas), len(controls), J, O) float64 and (R,)
         the item's distance from the start, metres.
     """
@@ -93,9 +109,9 @@ def recording_tables(
     out, dist = [], []
     with ige.handlers.cache():
         for r, demo in enumerate(tqdm(demos, desc=desc, disable=not progress, unit="rec", leave=False)):
-            key = (demo.file, demo.line, round(float(damping), 12), round(float(effort), 12))
+            key = (demo.file, demo.line, base.path_offset) + tuple(round(float(shape[k]), 12) for k in SHAPES)
             if key not in memo:
-                scene = _scene_for(base, demo, damping, effort)
+                scene = _scene_for(base, demo, shape)
                 memo[key] = (scene, plan_timed(scene, scene.timing_grid()))
             scene, timed = memo[key]
             t = np.empty((len(sigmas), len(controls), timed.grid.n_durations, timed.grid.n_onsets))
@@ -169,8 +185,7 @@ def _subset_log_marginal(scene: PersonScene, subset, progress: bool, memo: dict)
     tab, dist = recording_tables(
         scene,
         subset,
-        scene.hand.damping,
-        scene.effort,
+        _shape_of(scene),
         (scene.observation_noise,),
         (scene.control_noise,),
         progress,
@@ -180,7 +195,7 @@ def _subset_log_marginal(scene: PersonScene, subset, progress: bool, memo: dict)
     return float(_totals(scene, tab, dist, scene.fitts)[0][0, 0]) / len(subset)
 
 
-def _centred_noise_grid(base, demos, damping, effort, sigma, control, fitts, memo, progress):
+def _centred_noise_grid(base, demos, shape, sigma, control, fitts, memo, progress):
     """The finer noise grid (``sigma``, ``control`` times :data:`FINE_STEPS`) over every recording,
     moved to its best point while that is at an edge, at most :data:`MAX_RECENTRES` times.
 
@@ -190,8 +205,7 @@ def _centred_noise_grid(base, demos, damping, effort, sigma, control, fitts, mem
     """
     for _ in range(MAX_RECENTRES + 1):
         fine_s, fine_c = tuple(sigma * FINE_STEPS), tuple(control * FINE_STEPS)
-        tab, dist = recording_tables(base, demos, damping, effort, fine_s, fine_c, progress, "all recordings",
-                                     memo)
+        tab, dist = recording_tables(base, demos, shape, fine_s, fine_c, progress, "all recordings", memo)
         tot, _ = _totals(base, tab, dist, fitts)
         i, j = np.unravel_index(int(np.argmax(tot)), tot.shape)
         if i == 1 and j == 1:
@@ -230,6 +244,8 @@ def fit_person(
     controls=CONTROL_GRID,
     dampings=DAMPING_GRID,
     efforts=EFFORT_GRID,
+    via_weights=VIA_WEIGHT_GRID,
+    curved: bool = True,
 ) -> PersonFit:
     """Fit ``base``'s free parameters to labelled demonstrations (module docstring).
 
@@ -237,11 +253,15 @@ def fit_person(
     :param demos: :class:`~.person_data.Demonstration` s; ``skipped``: the rows left out, recorded.
     :param method: the duration prior's fit: ``"nuts"`` or ``"map"`` (SVI with a point guide).
     :param search_recordings: recordings (drawn with ``seed``) for the shape grid search.
-    :param bootstrap: resamples of the recordings for the noise parameters' intervals.
+    :param bootstrap: resamples of the recordings for the intervals of the noise and the offset.
+    :param curved: estimate the path offset (False: keep ``base.path_offset``, e.g. None, the
+        straight-reach lesion; its weight is then not searched).
     """
     from tqdm import tqdm
 
     from ppl_ige.goals.timing.fit import fit_duration_prior
+
+    from .person_path import mid_path_offset
 
     t_start = time.perf_counter()
     demos = list(demos)
@@ -250,37 +270,39 @@ def fit_person(
         demos[i] for i in sorted(rng.choice(len(demos), min(search_recordings, len(demos)), replace=False))
     ]
     fitts = dict(base.fitts)
-    damping, effort = base.hand.damping, base.effort
-    stages = tqdm(total=5, desc="fit reach", disable=not progress, unit="stage")
-    profiles = {}
-    memo = {}
+    stages = tqdm(total=6, desc="fit reach", disable=not progress, unit="stage")
+    profiles, memo, fitted_values = {}, {}, {}
 
+    # 0. the path offset, by moments, from the demonstrations alone
+    offset = None
+    if curved:
+        offset = mid_path_offset(demos, base.targets, base, bootstrap=bootstrap, seed=seed)
+        base = dataclasses.replace(base, path_offset=tuple(offset.value))
+    stages.update()
+    shape = _shape_of(base)
     # 1. noise at the base shape (subset)
-    tab, dist = recording_tables(
-        base, subset, damping, effort, sigmas, controls, progress, "noise grid", memo
-    )
+    tab, dist = recording_tables(base, subset, shape, sigmas, controls, progress, "noise grid", memo)
     tot, _ = _totals(base, tab, dist, fitts)
     i, j = np.unravel_index(int(np.argmax(tot)), tot.shape)
     sigma, control = sigmas[i], controls[j]
-    profiles["noise_search"] = {
-        "sigmas_m": list(sigmas),
-        "controls": list(controls),
-        "log_marginal": tot.tolist(),
-    }
+    profiles["noise_search"] = {"sigmas_m": list(sigmas), "controls": list(controls),
+                                "log_marginal": tot.tolist()}
     stages.update()
-    # 2-3. damping, then effort, at that noise (subset)
+    # 2-3. each shape in turn at that noise (subset); the grid grows past an edge that is its best point
     shape_edges = {}
-    for name, grid in (("damping", dampings), ("effort", efforts)):
-        grid, vals = list(grid), []
+    grids = {"damping": dampings, "effort": efforts, "path_offset_weight": via_weights if curved else None}
+    for name in SHAPES:
+        if grids[name] is None:
+            continue
+        grid = list(grids[name])
 
         def profile(v):
-            d_, e_ = (v, effort) if name == "damping" else (damping, v)
-            tb, ds = recording_tables(base, subset, d_, e_, (sigma,), (control,), progress, f"{name} {v:g}",
-                                      memo)
+            tb, ds = recording_tables(base, subset, {**shape, name: v}, (sigma,), (control,), progress,
+                                      f"{name} {v:g}", memo)
             return float(_totals(base, tb, ds, fitts)[0][0, 0])
 
         vals = [profile(v) for v in grid]
-        for _ in range(MAX_SHAPE_EXTENSIONS):  # the grid grows past an edge that is its best point
+        for _ in range(MAX_SHAPE_EXTENSIONS):
             k = int(np.argmax(vals))
             if 0 < k < len(grid) - 1:
                 break
@@ -289,56 +311,33 @@ def fit_person(
             vals.insert(len(vals) if k else 0, profile(v))
         k = int(np.argmax(vals))
         shape_edges[name] = k in (0, len(grid) - 1)
-        if name == "damping":
-            damping = grid[k]
-        else:
-            effort = grid[k]
+        shape[name] = grid[k]
         profiles[name] = {"grid": list(grid), "log_marginal": vals}
-        stages.update()
+    stages.update()
     # 4. noise on every recording, finer grid around the best, at the chosen shape
-    fine_s, fine_c, tab, dist, _ = _centred_noise_grid(base, demos, damping, effort, sigma, control, fitts,
-                                                       memo, progress)
+    fine_s, fine_c, tab, dist, _ = _centred_noise_grid(base, demos, shape, sigma, control, fitts, memo,
+                                                       progress)
     i, j = np.unravel_index(int(np.argmax(_totals(base, tab, dist, fitts)[0])), (len(fine_s), len(fine_c)))
     stages.update()
     # 5. the duration prior by NUTS at the best noise grid point, then the noise again at its mean
     _, olp, dur_s = _prior_terms(base, dist, fitts)
-    prior_fit = fit_duration_prior(
-        tab[:, i, j],
-        dist,
-        dur_s,
-        olp,
-        fitts["width"],
-        method=method,
-        num_samples=samples,
-        warmup=warmup,
-        chains=chains,
-        seed=seed,
-        progress=progress,
-    )
+    prior_fit = fit_duration_prior(tab[:, i, j], dist, dur_s, olp, fitts["width"], method=method,
+                                   num_samples=samples, warmup=warmup, chains=chains, seed=seed,
+                                   progress=progress)
     summary = prior_fit.summary()
     summary.pop("mt_centre", None)
-    fitted_fitts = {
-        "a": summary["a"]["mean"],
-        "b": summary["b"]["mean"],
-        "width": fitts["width"],
-        "log_std": summary["log_std"]["mean"],
-    }
+    fitted_fitts = {"a": summary["a"]["mean"], "b": summary["b"]["mean"], "width": fitts["width"],
+                    "log_std": summary["log_std"]["mean"]}
     # the noise again, at the fitted duration prior (the grid moves if its best is now at an edge)
     fine_s, fine_c, tab, dist, at_edge = _centred_noise_grid(
-        base, demos, damping, effort, fine_s[i], fine_c[j], fitted_fitts, memo, progress)
+        base, demos, shape, fine_s[i], fine_c[j], fitted_fitts, memo, progress)
     tot, per = _totals(base, tab, dist, fitted_fitts)  # (S, C), (S, C, R)
     sigma, control = _noise_estimate(per, fine_s, fine_c)
-    boot = np.array(
-        [
-            _noise_estimate(
-                per,
-                fine_s,
-                fine_c,
-                np.bincount(rng.integers(0, len(demos), len(demos)), minlength=len(demos)),
-            )
-            for _ in range(bootstrap)
-        ]
-    )
+    boot = np.array([
+        _noise_estimate(per, fine_s, fine_c, np.bincount(rng.integers(0, len(demos), len(demos)),
+                                                         minlength=len(demos)))
+        for _ in range(bootstrap)
+    ])
     stages.update()
     stages.close()
 
@@ -347,35 +346,34 @@ def fit_person(
         return [float(np.exp(2 * np.log(estimate) - hi)), float(np.exp(2 * np.log(estimate) - lo))]
 
     fitted = dataclasses.replace(
-        base,
-        start=None,
-        observation_noise=float(sigma),
-        control_noise=float(control),
-        hand=dataclasses.replace(base.hand, damping=float(damping)),
-        effort=float(effort),
-        fitts=fitted_fitts,
+        base, start=None, observation_noise=float(sigma), control_noise=float(control),
+        hand=dataclasses.replace(base.hand, damping=float(shape["damping"])), effort=float(shape["effort"]),
+        path_offset_weight=float(shape["path_offset_weight"]), fitts=fitted_fitts,
     )
-    before = _subset_log_marginal(base, subset, progress, memo)
+    before = _subset_log_marginal(dataclasses.replace(base, path_offset=None) if curved else base, subset,
+                                  progress, memo)
     after = _subset_log_marginal(fitted, subset, progress, memo)
+    units = {"damping": "N s/m", "effort": "control weight", "path_offset_weight": "via-point weight"}
+    for name in profiles:
+        if name in units:
+            fitted_values[name] = {"value": float(shape[name]), "grid": profiles[name]["grid"],
+                                   "unit": units[name], "at_grid_edge": shape_edges[name]}
+    if offset is not None:
+        fitted_values["path_offset"] = {"value": offset.value.tolist(), "interval": offset.interval.tolist(),
+                                        "unit": "m", "reaches": offset.used, "left_out": offset.left_out}
     record = {
         "method": {
             "noise": "profile likelihood, parabola in log scale; basic bootstrap over recordings",
             "shape": "profile likelihood on a grid (subset)",
+            "path_offset": "moments: the offset across the line half way along it; basic bootstrap",
             "duration_prior": prior_fit.method,
         },
         "parameters": {
             "observation_noise": {"value": float(sigma), "interval": basic(sigma, boot[:, 0]), "unit": "m",
                                   "at_grid_edge": bool(at_edge[0])},
-            "control_noise": {
-                "value": float(control),
-                "interval": basic(control, boot[:, 1]),
-                "unit": "fraction of the peak force",
-                "at_grid_edge": bool(at_edge[1]),
-            },
-            "damping": {"value": float(damping), "grid": profiles["damping"]["grid"], "unit": "N s/m",
-                        "at_grid_edge": shape_edges["damping"]},
-            "effort": {"value": float(effort), "grid": profiles["effort"]["grid"], "unit": "control weight",
-                       "at_grid_edge": shape_edges["effort"]},
+            "control_noise": {"value": float(control), "interval": basic(control, boot[:, 1]),
+                              "unit": "fraction of the peak force", "at_grid_edge": bool(at_edge[1])},
+            **fitted_values,
             **{
                 f"fitts_{k}": {"value": summary[k]["mean"], "interval": summary[k]["interval"], "unit": u}
                 for k, u in (("a", "s"), ("b", "s/bit"), ("log_std", "log s"))
@@ -384,12 +382,8 @@ def fit_person(
         "interval_level": 0.9,
         "diagnostics": prior_fit.diagnostics,
         "profiles": profiles,
-        "log_marginal_per_recording": {
-            "before": before,
-            "after": after,
-            "recordings": len(subset),
-            "on": "the search subset (train)",
-        },
+        "log_marginal_per_recording": {"before": before, "after": after, "recordings": len(subset),
+                                       "on": "the search subset (train)"},
         "recordings": {"used": len(demos), "search_subset": len(subset), "skipped": list(skipped)},
         "seconds": time.perf_counter() - t_start,
     }

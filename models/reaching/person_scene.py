@@ -18,8 +18,14 @@
 The timed model's grid (:meth:`PersonScene.timing_grid`): durations geometrically spaced from
 ``durations_s[0]`` to ``durations_s[1]``, onsets every 0.1 s up to ``max_onset_s``, and the
 duration prior log-normal around Fitts' law (``fitts``: a, b, width, log_std), the quantities
-``ppl-ige fit reach`` fits. A scene file is the JSON of :meth:`PersonScene.to_dict` with a
-``"person"`` key (the hand's mechanics).
+``ppl-ige fit reach`` fits.
+
+**Curved paths.** A person's hand does not travel the straight line to an item: it lifts off
+the table and swings out first. With ``path_offset`` set (``fit reach`` estimates it from the
+demonstrations, :mod:`.person_path`) every item's plan passes, half way through the movement,
+at that offset from its straight line (:class:`~ppl_ige.planning.tasks.via.ViaOffsetReachTask`,
+a via-point after Flash & Hogan 1985); ``None`` plans straight reaches. A scene file is the
+JSON of :meth:`PersonScene.to_dict` with a ``"person"`` key (the hand's mechanics).
 """
 
 from __future__ import annotations
@@ -36,6 +42,7 @@ from ppl_ige.goals import DiscreteGoals
 from ppl_ige.models.common.scene_files import JsonScene
 from ppl_ige.physics.point_hand import PointHandDescription, build_point_hand
 from ppl_ige.planning.tasks import ReachTask
+from ppl_ige.planning.tasks.via import ViaOffsetReachTask
 
 from .person_schema import PERSON_SCENE_SCHEMA
 
@@ -99,6 +106,9 @@ class PersonScene(DiscreteGoals, JsonScene):
     :param n_durations: durations on the grid.
     :param max_onset_s: the latest onset on the grid, seconds.
     :param horizon_s: the fixed-timing lesion's duration, seconds (on the grid).
+    :param path_offset: (3,) metres in the recording's frame: where the hand passes, half way,
+        off each reach's straight line (module docstring), or None (straight reaches).
+    :param path_offset_weight: the via-point's weight (scaled as the final position's).
     :param fit: what ``fit reach`` recorded (values, intervals, data), or None.
     :param name: a label.
     """
@@ -119,6 +129,8 @@ class PersonScene(DiscreteGoals, JsonScene):
     n_durations: int = 7
     max_onset_s: float = 0.8
     horizon_s: float = 1.0
+    path_offset: tuple | None = None
+    path_offset_weight: float = 100.0
     fit: dict | None = None
     name: str = "person"
     _cache: dict = field(default_factory=dict, init=False, repr=False, compare=False)
@@ -166,7 +178,15 @@ class PersonScene(DiscreteGoals, JsonScene):
             if s.shape != (3,) or not np.isfinite(s).all():
                 raise ValueError(f"scene: start must be [x, y, z] metres, got {self.start!r}")
             self.start = tuple(float(v) for v in s)
-        for k in ("observation_noise", "control_noise", "effort", "max_onset_s", "horizon_s"):
+        if self.path_offset is not None:
+            o = np.asarray(self.path_offset, dtype=float).reshape(-1)
+            if o.shape != (3,) or not np.isfinite(o).all() or np.linalg.norm(o) > 1.0:
+                raise ValueError(
+                    f"scene: path_offset must be [x, y, z] metres within 1 m, got {self.path_offset!r}"
+                )
+            self.path_offset = tuple(float(v) for v in o)
+        for k in ("observation_noise", "control_noise", "effort", "max_onset_s", "horizon_s",
+                  "path_offset_weight"):
             v = getattr(self, k)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v) or v < 0:
                 raise ValueError(f"scene: {k} must be a finite number >= 0, got {v!r}")
@@ -215,7 +235,7 @@ class PersonScene(DiscreteGoals, JsonScene):
         d["person"] = {"hand": self.hand.to_dict()}
         del d["hand"]
         d["targets"] = self.targets.tolist()
-        for k in ("up", "durations_s", "start", "target_names"):
+        for k in ("up", "durations_s", "start", "target_names", "path_offset"):
             d[k] = None if d[k] is None else list(d[k])
         d["fitts"] = dict(self.fitts)
         return d
@@ -272,8 +292,13 @@ class PersonScene(DiscreteGoals, JsonScene):
         return goal.numpy()
 
     def task(self, goal) -> ReachTask:
-        """Reach item(s) ``goal`` with the hand and stop there, effort against accuracy ``effort``."""
-        return ReachTask("hand", self.targets[self._checked(goal)], control_weight=self.effort)
+        """Reach item(s) ``goal`` with the hand and stop there, effort against accuracy ``effort``;
+        through the via-point ``path_offset`` off the straight line when it is set."""
+        targets = self.targets[self._checked(goal)]
+        if self.path_offset is None:
+            return ReachTask("hand", targets, control_weight=self.effort)
+        return ViaOffsetReachTask("hand", targets, control_weight=self.effort, offset=self.path_offset,
+                                  via_weight=self.path_offset_weight)
 
     timed_task = task
 

@@ -309,7 +309,11 @@ def test_fit_writes_a_scene_that_reach_batch_and_stream_read_alike(capsys, files
         assert lo <= params[name]["value"] <= hi, name
     # the recordings' own noise was 0.8 cm: the fit finds it within a factor of two
     assert 0.004 <= params["observation_noise"]["value"] <= 0.016
+    # minimum-jerk paths are straight: every coordinate's interval of the path offset holds 0
+    lo, hi = np.array(params["path_offset"]["interval"])
+    assert np.all((lo <= 0) & (0 <= hi)) and params["path_offset"]["reaches"] == 4
     scene = PersonScene.load(out)
+    np.testing.assert_allclose(scene.path_offset, params["path_offset"]["value"])
     assert (
         scene.fit is not None
         and scene.units == "cm"

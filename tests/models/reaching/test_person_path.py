@@ -1,0 +1,67 @@
+"""The mid-path offset (how a person's paths curve) against a closed form: paths built with a
+known offset across each line give it back exactly, and its bootstrap interval covers the true
+offset at about its level when the paths are noisy."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ppl_ige.models.reaching.person_data import Demonstration
+from ppl_ige.models.reaching.person_path import mid_path_offset
+from ppl_ige.models.reaching.person_scene import PersonScene
+
+ITEMS = np.array([[0.3, 0.0, 0.1], [0.1, 0.0, -0.25], [-0.2, 0.02, 0.05], [-0.1, -0.03, -0.2]])
+START = np.array([0.0, 0.0, 0.0])
+OFFSET = np.array([-0.015, 0.03, -0.02])
+
+
+def _path(item, frames=40, noise=0.0, rng=None):
+    """``s + λ (g - s) + 4 λ (1 - λ) P_g L``: progress λ along the line, the bump across it."""
+    g = ITEMS[item]
+    line = (g - START) / np.linalg.norm(g - START)
+    across = (np.eye(3) - np.outer(line, line)) @ OFFSET
+    lam = np.linspace(0, 1, frames) ** 1.3  # uneven progress: the half-way point falls between frames
+    y = START + lam[:, None] * (g - START) + (4 * lam * (1 - lam))[:, None] * across
+    y[:3] = START  # at rest first: the scene's start is the mean of these frames
+    if noise:
+        y[3:] += noise * rng.standard_normal(y[3:].shape)
+    return y
+
+
+def _demos(n, noise=0.0, seed=0):
+    rng = np.random.default_rng(seed)
+    return [Demonstration(f"r{i}.csv", i + 2, i % len(ITEMS), _path(i % len(ITEMS), noise=noise, rng=rng))
+            for i in range(n)]
+
+
+def _scene():
+    return PersonScene(ITEMS, 20.0)
+
+
+def test_paths_with_a_known_offset_give_it_back():
+    est = mid_path_offset(_demos(8), ITEMS, _scene(), bootstrap=50)
+    np.testing.assert_allclose(est.value, OFFSET, atol=2e-4)  # linear interpolation between frames
+    assert est.used == 8 and est.left_out == 0
+
+
+def test_the_bootstrap_interval_covers_the_true_offset_near_its_level():
+    covered = []
+    for seed in range(60):
+        est = mid_path_offset(_demos(24, noise=0.004, seed=seed), ITEMS, _scene(), bootstrap=200, seed=seed)
+        covered.append((est.interval[0] <= OFFSET) & (OFFSET <= est.interval[1]))
+    coverage = np.mean(covered, axis=0)  # per coordinate; 90 % nominal
+    assert np.all((coverage >= 0.75) & (coverage <= 0.99)), coverage  # measured 0.87-0.88 over 200 runs
+
+
+def test_reaches_in_one_direction_only_cannot_say_where_the_paths_bend():
+    demos = [d for d in _demos(8) if d.item == 0]
+    with pytest.raises(ValueError, match="two directions"):
+        mid_path_offset(demos, ITEMS, _scene(), bootstrap=10)
+
+
+def test_a_reach_that_never_gets_half_way_is_left_out():
+    demos = _demos(8)
+    demos[0] = Demonstration("short.csv", 2, 0, np.repeat(START[None], 20, axis=0))
+    est = mid_path_offset(demos, ITEMS, _scene(), bootstrap=10)
+    assert est.left_out == 1 and est.used == 7
