@@ -1,11 +1,11 @@
 """What one arm knows of the other in coordinated reaching: its object and its state, from its hand.
 
-The observer's half of :mod:`.model` (steps 2 and 3 of its docstring): :class:`OtherArm` is the
-goal scene of :func:`ppl_ige.goals.goal_model` whose goals are the two objects, planned from the
-observer's *estimate* of the other's state at the last replanning point; :func:`infer_other`
-enumerates it over the other's hand frame by frame; :func:`estimate_other` mixes the EKF's
-filtered states under each object's plan by that posterior (mean ``Σ_g P(g | y) x̂_g``, covariance
-``Σ_g P(g | y) (P_g + (x̂_g - x̂)(x̂_g - x̂)ᵀ)``).
+The observer's half of :mod:`ppl_ige.models.coordination.model` (steps 2 and 3 of its
+docstring): :class:`OtherArm` is the goal scene of :func:`ppl_ige.goals.goal_model` whose goals
+are the two objects, planned from the observer's *estimate* of the other's state at the last
+replanning point; :func:`infer_other` enumerates it over the other's hand frame by frame;
+:func:`estimate_other` mixes the EKF's filtered states under each object's plan by that
+posterior (mean ``Σ_g P(g | y) x̂_g``, covariance ``Σ_g P(g | y) (P_g + (x̂_g - x̂)(x̂_g - x̂)ᵀ)``).
 """
 
 from __future__ import annotations
@@ -110,7 +110,8 @@ def infer_other(scene, arm: int, start, horizon: int, prior, observed,
 
 def plan_other(scene, arm: int, start, horizon: int):
     """The observer's plans of the other arm to both objects from its *estimated* state
-    (:meth:`.model.CoordinationScene.plan_both`; the same plans ``OtherArm`` makes, so a cache shares them).
+    (:meth:`ppl_ige.models.coordination.model.CoordinationScene.plan_both`; the same plans
+    ``OtherArm`` makes, so a cache shares them).
 
     :param start: (nx,) the estimate.
     :returns: a plan with batch shape (2,).

@@ -3,10 +3,11 @@
 A :class:`Body` is constant (it holds an ``MjModel`` and fixed settings); everything a
 computation scribbles on lives in its :class:`~ppl_ige.physics.workspace.Workspace`, so
 one body can be shared across threads and plans (docs/architecture.md, State). Its
-methods come from one module per concept: :mod:`.simulation` (``step``, ``rollout``,
-``closed_loop``, ``simulate``), :mod:`.derivatives` (``linearize``), :mod:`.pose`
-(``site_positions``, ``site_jacobians``, ``gravity_compensation``), :mod:`.tangent`
-(``state_difference``, ``state_integrate``).
+methods come from one module per concept: :mod:`~ppl_ige.physics.simulation` (``step``,
+``rollout``, ``closed_loop``, ``simulate``), :mod:`~ppl_ige.physics.derivatives`
+(``linearize``), :mod:`~ppl_ige.physics.pose` (``site_positions``, ``site_jacobians``,
+``gravity_compensation``), :mod:`~ppl_ige.physics.tangent` (``state_difference``,
+``state_integrate``).
 
 State convention: the state is ``x = [qpos, qvel, act]`` with ``nx = nq + nv + na``
 coordinates. Where the model has ball or free joints, positions hold quaternions and
