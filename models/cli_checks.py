@@ -53,6 +53,9 @@ def _exact(a) -> bool:
     return getattr(a, "method", None) == "enumerate" and observed
 
 
+BATCHES = ("batch reach", "batch park", "sweep food-trucks", "sweep grid-game")
+"""The commands that run their items through ``ppl_ige.parallel``."""
+
 UNUSED_OPTIONS = (
     (None, "--particles", "particles",
      lambda a: getattr(a, "method", None) == "enumerate" and getattr(a, "goals", None) != "continuous",
@@ -69,6 +72,18 @@ UNUSED_OPTIONS = (
      "are exact)"),
     (("food-trucks",), "--boot", "boot", lambda a: not getattr(a, "compare_people", False),
      "--boot is used with --compare-people only (the bootstrap of the comparison with people)"),
+    (("batch reach", "batch park"), "--seed", "seed", lambda a: getattr(a, "method", None) == "enumerate",
+     "--seed is not used by --method enumerate (exact enumeration of every recording draws no random "
+     "numbers); it applies to --method importance and smc"),
+    (BATCHES, "--chunk", "chunk", lambda a: getattr(a, "workers", None) == 0,
+     "--chunk is not used with --workers 0 (the items run one by one in this process, without Dask "
+     "tasks to group them into)"),
+    *((("fit food-trucks",), option, dest, lambda a: getattr(a, "method", None) == "svi",
+       f"{option} is not used by --method svi (it sets NUTS's chains); it applies to --method nuts")
+      for option, dest in (("--warmup", "warmup"), ("--samples", "samples"), ("--chains", "chains"))),
+    (("fit reach",), "--samples", "samples", lambda a: getattr(a, "method", None) == "map",
+     "--samples is not used by --method map (one maximum a posteriori point, no draws); it applies to "
+     "--method nuts"),
 )
 """Options a setting of a command does not use: ``(commands, option, dest, unused(args), warning)``
 (``commands`` the subcommands it applies to, None: every command with the option); a given

@@ -1,8 +1,9 @@
 """What the ``reach`` commands share (the built-in arm's, a user's model's, a person's): the
 ``reach --json`` record and the check that observed positions are a reach of the scene.
 
-A module of its own so that :mod:`.command` and the modules it dispatches to
-(:mod:`.mjcf_command`, :mod:`.person_command`, ``batch reach``'s recordings) all import it and
+A module of its own so that :mod:`ppl_ige.models.reaching.command` and the modules it
+dispatches to (:mod:`ppl_ige.models.reaching.mjcf_command`,
+:mod:`ppl_ige.models.reaching.person_command`, ``batch reach``'s recordings) all import it and
 none imports another back.
 """
 

@@ -5,10 +5,15 @@ exactly one JSON object) or 2 (bad input: exactly one line on stderr, starting `
 traceback). An exception escaping ``main``, any other status, or a run longer than
 :func:`time_bound` is a failure.
 
-Each run is bounded: a hard wall-clock limit (SIGALRM, raising :class:`Runaway`, a
-``BaseException`` so no ``except Exception`` below swallows it) and an address-space limit
-(``RLIMIT_AS`` lowered for the run to this process's size plus :data:`MEMORY_HEADROOM`), so an
-input that asks for unbounded work fails its test instead of hanging or exhausting the machine.
+Each run is bounded: the failure criterion is the run's CPU time (this process's user and system
+time, which another job on the machine does not inflate as it inflates wall time) against
+:func:`time_bound`; two hard limits stop a run (:class:`Runaway`, a ``BaseException`` so no
+``except Exception`` below swallows it): CPU time at :data:`HARD_LIMIT_FACTOR` x the bound
+(``ITIMER_PROF``: unbounded work) and wall time at :data:`WALL_LIMIT_FACTOR` x the bound
+(``ITIMER_REAL``: a run that waits without working, on a pipe with no writer say, still fails,
+however loaded the machine); and an address-space limit (``RLIMIT_AS`` lowered for the run to
+this process's size plus :data:`MEMORY_HEADROOM`), so an input that asks for unbounded work fails
+its test instead of hanging or exhausting the machine.
 Warnings are shown on the captured stderr as a fresh process would show them.
 
 Time bound measured on this machine (2 shared cores, in-process, torch at one thread), typical
@@ -58,8 +63,13 @@ PER_BYTE_SECONDS = 2e-6
 checking a JSON or CSV file costs here; work must grow no faster than the input."""
 
 HARD_LIMIT_FACTOR = 3.0
-"""The run is stopped (:class:`Runaway`) at this multiple of its bound: the bound is still the
-failure criterion, the hard limit only keeps the suite from hanging."""
+"""The run is stopped (:class:`Runaway`) when its CPU time reaches this multiple of its bound: the
+bound is still the failure criterion, the hard limit only keeps the suite from hanging."""
+
+WALL_LIMIT_FACTOR = 10.0
+"""The run is stopped (:class:`Runaway`) when its wall time reaches this multiple of its bound: a
+run that blocks (no CPU time) is a hang however loaded the machine is; a working run on a machine
+shared by several jobs (wall time 3-5x its CPU time was seen on 2 cores) stays under it."""
 
 MEMORY_HEADROOM = 4 << 30
 """Bytes of address space a run may add to this process (4 GiB; the largest valid run of the
@@ -85,7 +95,7 @@ class Runaway(BaseException):
 class Result:
     """One run: ``status`` (None when an exception escaped ``main``), captured ``out`` and ``err``,
     wall ``seconds``, the escaped exception's ``traceback`` text (or None), the ``bound`` in seconds
-    the run had to keep, and the ``argv``."""
+    the run's CPU time had to keep, the ``argv`` and the run's ``cpu_seconds``."""
 
     status: int | None
     out: str
@@ -94,11 +104,13 @@ class Result:
     traceback: str | None
     bound: float
     argv: list
+    cpu_seconds: float = 0.0
 
     def describe(self) -> str:
         tail = (self.traceback or "").strip().splitlines()[-1:] or [""]
         return (
-            f"argv={self.argv!r} status={self.status!r} seconds={self.seconds:.2f} (bound {self.bound:.1f})"
+            f"argv={self.argv!r} status={self.status!r} cpu {self.cpu_seconds:.2f} s, "
+            f"wall {self.seconds:.2f} s (bound {self.bound:.1f} s of CPU)"
             f"\nstderr={self.err[-1500:]!r}\nstdout={self.out[:500]!r}\nexception={tail[0]!r}"
         )
 
@@ -128,12 +140,17 @@ def _show_warning(message, category, filename, lineno, file=None, line=None):
 
 
 @contextlib.contextmanager
-def _bounded(seconds: float):
-    def stop(signum, frame):
-        raise Runaway(f"still running after {seconds:.0f} s")
+def _bounded(cpu_seconds: float, wall_seconds: float):
+    def stop_working(signum, frame):
+        raise Runaway(f"still working after {cpu_seconds:.0f} s of CPU time")
 
-    previous = signal.signal(signal.SIGALRM, stop)
-    signal.setitimer(signal.ITIMER_REAL, seconds)
+    def stop_waiting(signum, frame):
+        raise Runaway(f"still running after {wall_seconds:.0f} s of wall time (waiting, or the machine is "
+                      "far busier than the bound allows)")
+
+    previous = signal.signal(signal.SIGALRM, stop_waiting), signal.signal(signal.SIGPROF, stop_working)
+    signal.setitimer(signal.ITIMER_REAL, wall_seconds)
+    signal.setitimer(signal.ITIMER_PROF, cpu_seconds)
     soft, hard = resource.getrlimit(resource.RLIMIT_AS)
     try:
         with open("/proc/self/statm") as fh:
@@ -147,7 +164,9 @@ def _bounded(seconds: float):
         yield
     finally:
         signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, previous)
+        signal.setitimer(signal.ITIMER_PROF, 0)
+        signal.signal(signal.SIGALRM, previous[0])
+        signal.signal(signal.SIGPROF, previous[1])
         resource.setrlimit(resource.RLIMIT_AS, (soft, hard))
 
 
@@ -167,12 +186,14 @@ def scratch_dir() -> str:
     return _SCRATCH[0]
 
 
-def run(argv, *, files=(), stdin: str | None = None, hard_factor: float = HARD_LIMIT_FACTOR) -> Result:
+def run(argv, *, files=(), stdin: str | None = None, hard_factor: float = HARD_LIMIT_FACTOR,
+        wall_factor: float = WALL_LIMIT_FACTOR) -> Result:
     """Run ``main(argv)`` in this process, stdout/stderr captured, stdin from ``stdin`` (text), in a
     scratch working directory (relative paths in ``argv`` resolve there).
 
     :param files: the input files (or folders) of the run, counted in its size for the time bound.
-    :param hard_factor: the run is stopped at this multiple of its bound.
+    :param hard_factor: the run is stopped when its CPU time reaches this multiple of its bound.
+    :param wall_factor: the run is stopped when its wall time reaches this multiple of its bound.
     """
     from ppl_ige.models.cli import main
 
@@ -183,13 +204,13 @@ def run(argv, *, files=(), stdin: str | None = None, hard_factor: float = HARD_L
     old_stdin, old_cwd = sys.stdin, os.getcwd()
     sys.stdin = io.StringIO(stdin or "")
     os.chdir(scratch_dir())  # a relative path drawn as a value (--out abc) must not land in the repository
-    start = time.perf_counter()
+    start, cpu_start = time.perf_counter(), time.process_time()
     try:
         with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err), warnings.catch_warnings():
             warnings.simplefilter("default")
             warnings.filterwarnings("ignore", category=DeprecationWarning)
             warnings.showwarning = _show_warning
-            with _bounded(bound * hard_factor):
+            with _bounded(bound * hard_factor, bound * wall_factor):
                 try:
                     status = main(argv)
                 except SystemExit as e:
@@ -201,8 +222,8 @@ def run(argv, *, files=(), stdin: str | None = None, hard_factor: float = HARD_L
     finally:
         sys.stdin = old_stdin
         os.chdir(old_cwd)
-    seconds = time.perf_counter() - start
-    result = Result(status, out.getvalue(), err.getvalue(), seconds, tb, bound, argv)
+    seconds, cpu = time.perf_counter() - start, time.process_time() - cpu_start
+    result = Result(status, out.getvalue(), err.getvalue(), seconds, tb, bound, argv, cpu)
     _record(result)
     return result
 
@@ -211,7 +232,7 @@ def outcome(result: Result) -> str:
     """``"error"`` (exit 2, one ``error:`` line), ``"ok"`` (exit 0) or ``"failure"`` (anything else:
     an exception, another status, more lines, over the time bound): how the run counts in
     benchmarks/RESULTS.md."""
-    if result.traceback is not None or result.seconds > result.bound or "Traceback" in result.err:
+    if result.traceback is not None or result.cpu_seconds > result.bound or "Traceback" in result.err:
         return "failure"
     if result.status == 0:
         return "ok"
@@ -228,7 +249,8 @@ def _record(result: Result) -> None:
     if not path:
         return
     row = {"test": os.environ.get("PYTEST_CURRENT_TEST", "").split(" ")[0], "command": result.argv[:1],
-           "outcome": outcome(result), "status": result.status, "seconds": round(result.seconds, 3)}
+           "outcome": outcome(result), "status": result.status, "seconds": round(result.seconds, 3),
+           "cpu_seconds": round(result.cpu_seconds, 3)}
     with open(path, "a", encoding="utf-8") as f:
         f.write(json.dumps(row) + "\n")
 
@@ -252,7 +274,8 @@ def assert_contract(result: Result, json_output: bool) -> None:
     why = result.describe()
     assert result.traceback is None, f"an exception escaped main():\n{result.traceback}\n{why}"
     assert result.status in (0, 2), f"exit status {result.status!r}, not 0 or 2\n{why}"
-    assert result.seconds <= result.bound, f"ran {result.seconds:.1f} s, over its bound\n{why}"
+    cpu = result.cpu_seconds
+    assert cpu <= result.bound, f"worked {cpu:.1f} s of CPU, over its bound\n{why}"
     assert "Traceback" not in result.err, f"a traceback on stderr\n{why}"
     if result.status == 2:
         lines = error_lines(result)
@@ -333,7 +356,7 @@ def car_csv(rows: int = 6) -> str:
 
 def people_csv(experiment: int = 2, subjects: int = 3) -> str:
     """People's judgments in the long CSV format: Experiment 2 (19 scenarios x 6 options) or 1."""
-    from ppl_ige.models.btom.people import CSV_COLUMNS, OPTION_NAMES
+    from ppl_ige.models.btom.data.judgments import CSV_COLUMNS, OPTION_NAMES
 
     n_scenarios = 19 if experiment == 2 else 78
     rows = [",".join(CSV_COLUMNS)]

@@ -136,7 +136,7 @@ def _compare(p, people, *extra):
 @pytest.fixture
 def no_models(monkeypatch):
     """Fail if the comparison's models run: the checks before them must refuse the input."""
-    import ppl_ige.models.btom.people_comparison as pc
+    import ppl_ige.models.btom.people.comparison as pc
 
     monkeypatch.setattr(pc, "compare_with_people", lambda *a, **k: pytest.fail("the models ran first"))
 
@@ -158,7 +158,7 @@ def test_a_declared_scale_maps_onto_the_experiments():
     import numpy as np
 
     from ppl_ige.models.btom.data import check_people
-    from ppl_ige.models.btom.people import People
+    from ppl_ige.models.btom.data.judgments import People
 
     rng = np.random.default_rng(3)
     on_10 = rng.integers(0, 11, size=(4, 19, 6)).astype(float)
@@ -213,3 +213,48 @@ def test_particles_with_enumeration_are_warned_once(p, monkeypatch, extra, warne
     assert_contract(result, json_output=False)
     lines = [s for s in result.err.splitlines() if "--particles is not used by --method enumerate" in s]
     assert result.status == 0 and len(seen) == 1 and len(lines) == warned, result.describe()
+
+
+@pytest.mark.parametrize("argv, warned", [
+    (["reach", "--observations", "HAND", "--seed", "7"], "--seed is not used here"),
+    (["reach", "--observations", "HAND", "--seed", "7", "--method", "smc"], None),
+    (["reach", "--seed", "7"], None),                                  # it seeds the simulated reach
+    (["park", "--stream", "--seed", "3"], "--seed is not used here"),
+    (["grid-game", "A", "--observe", "MATCH", "--seed", "2"], "--seed is not used with --observe"),
+    (["grid-game", "A", "--seed", "2"], None),
+    (["food-trucks", "--scenario", "1", "--seed", "4"], "--seed is the bootstrap's seed"),
+    (["food-trucks", "--scenario", "1", "--boot", "9"], "--boot is used with --compare-people only"),
+    (["food-trucks", "--compare-people", "--boot", "9", "--seed", "4"], None),
+    (["batch", "reach", "--observations", "HAND", "--out", "OUT", "--seed", "5"], "--seed is not used by"),
+    (["batch", "reach", "--observations", "HAND", "--out", "OUT", "--workers", "0", "--chunk", "3"],
+     "--chunk is not used with --workers 0"),
+    (["sweep", "grid-game", "--seeds", "0:2", "--out", "OUT", "--workers", "2", "--chunk", "3"], None),
+    (["fit", "food-trucks", "--out", "FIT", "--chains", "3"], "--chains is not used by --method svi"),
+    (["fit", "food-trucks", "--out", "FIT", "--chains", "3", "--method", "nuts"], None),
+    (["fit", "reach", "--demonstrations", "HAND", "--targets", "HAND", "--out", "FIT", "--method", "map",
+      "--samples", "40"], "--samples is not used by --method map"),
+])
+def test_options_a_setting_does_not_use_are_warned_once(p, monkeypatch, argv, warned):
+    """Each option the chosen setting ignores is one ``warning:`` line, once, before the command
+    runs (here a stand-in that records that it ran, so no planning is needed); a used one none."""
+    import importlib
+
+    where = {"reach": ("reaching.command", "run"), "park": ("parking.command", "run"),
+             "grid-game": ("grid_games.command", "run"), "food-trucks": ("btom.command", "run"),
+             "batch": ("batch.recordings_command", "run"), "sweep": ("batch.sweep_command", "run_grid_games"),
+             "fit": ("btom.fit_command" if argv[1] == "food-trucks" else "reaching.fit_command", "run")}
+    name, function = where[argv[0]]
+    module = importlib.import_module(f"ppl_ige.models.{name}")
+    ran = []
+    monkeypatch.setattr(module, function, lambda args: ran.append(1) or print("ran") or 0)
+    files = {"HAND": p["hand"], "MATCH": p["hand"], "OUT": str(fresh(p, "out.csv")),
+             "FIT": str(fresh(p, "f.json"))}
+    argv = [files.get(a, a) for a in argv]
+    result = harness.run(argv)
+    assert_contract(result, json_output=False)
+    lines = [s for s in result.err.splitlines() if s.startswith("warning: ")]
+    assert result.status == 0 and ran == [1], result.describe()
+    if warned is None:
+        assert lines == [], result.describe()
+    else:
+        assert len(lines) == 1 and warned in lines[0], result.describe()

@@ -1,0 +1,110 @@
+"""The command line's import arrows (issue 29): ``ppl_ige.models.cli`` (the registry and ``main``)
+imports the families' command modules; they and everything else import the shared pieces from the
+leaf :mod:`ppl_ige.models.common.cli_support`, never ``cli`` back; ``models/common`` imports no
+family; and no circle runs through a command module (``reach``'s used to: command.py <->
+mjcf_command.py, and ``grid-game``'s command.py <-> observe.py).
+
+Read from the source with :mod:`ast` (imports inside functions included, as they run when the
+command does), so the test needs no import of the models.
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+MODELS = Path(__file__).resolve().parents[2] / "models"
+
+
+def _module(path: Path) -> str:
+    parts = list(path.relative_to(MODELS).with_suffix("").parts)
+    return ".".join(["ppl_ige", "models", *(parts[:-1] if parts[-1] == "__init__" else parts)])
+
+
+def import_graph() -> dict[str, set[str]]:
+    """Every module of models/ -> the modules of models/ it imports (at the top or in a function)."""
+    paths = {_module(p): p for p in MODELS.rglob("*.py")}
+    graph = {}
+    for name, path in paths.items():
+        package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+        edges = set()
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.ImportFrom):
+                base = node.module or ""
+                if node.level:
+                    up = package.split(".")[: len(package.split(".")) - (node.level - 1)]
+                    base = ".".join(up + ([node.module] if node.module else []))
+                candidates = [[f"{base}.{a.name}", base] for a in node.names]
+            elif isinstance(node, ast.Import):
+                candidates = [[a.name] for a in node.names]
+            else:
+                continue
+            for names in candidates:
+                hit = next((c for c in names if c in paths and c != name), None)
+                if hit:
+                    edges.add(hit)
+        graph[name] = edges
+    return graph
+
+
+def _cycles(graph) -> list[list[str]]:
+    """The strongly connected components of more than one module (Tarjan's algorithm)."""
+    index, low, stack, on, found, counter = {}, {}, [], set(), [], [0]
+
+    def visit(v):
+        index[v] = low[v] = counter[0]
+        counter[0] += 1
+        stack.append(v)
+        on.add(v)
+        for w in graph[v]:
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            component = []
+            while True:
+                w = stack.pop()
+                on.discard(w)
+                component.append(w)
+                if w == v:
+                    break
+            if len(component) > 1:
+                found.append(sorted(component))
+
+    for v in graph:
+        if v not in index:
+            visit(v)
+    return found
+
+
+def _command_layer(name: str) -> bool:
+    leaf = name.rsplit(".", 1)[-1]
+    return (leaf in ("cli", "cli_checks", "command", "records") or leaf.endswith("_command")
+            or name.startswith("ppl_ige.models.common"))
+
+
+def test_no_module_imports_the_registry_back():
+    graph = import_graph()
+    back = sorted(m for m, edges in graph.items() if "ppl_ige.models.cli" in edges)
+    assert back == [], f"import ppl_ige.models.common.cli_support instead of ppl_ige.models.cli: {back}"
+    assert graph["ppl_ige.models.common.cli_support"] == set(), "cli_support is a leaf: no model imports"
+
+
+def test_the_shared_modules_import_no_family():
+    graph = import_graph()
+    for name, edges in graph.items():
+        if name.startswith("ppl_ige.models.common"):
+            up = sorted(e for e in edges if not e.startswith("ppl_ige.models.common"))
+            assert up == [], f"{name} imports a family: {up}"
+
+
+def test_no_circle_runs_through_a_command_module():
+    circles = [c for c in _cycles(import_graph()) if any(_command_layer(m) for m in c)]
+    assert circles == [], circles
+
+
+def test_the_graph_sees_a_circle():
+    """The check itself: a made-up circle is found."""
+    assert _cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
