@@ -7,9 +7,11 @@ For the built-in scene with ``movement_time`` off (the baseline) and on (each Fi
 ``MT = a + b log2(2 D / width)``, D from the hand's start to the target), prints: the arrival
 frame of each target (4x4, row 0 nearest, column 0 on the left hand's side), the planned hand's
 distance to its nearest neighbour's planned hand at a few frames (mean per row), the 80-trial
-experiment's recovery and mean settling frame by row and side, and the two-way ANOVA of the
-settling frame on row and side (``models/reaching.py``'s ``run_experiment`` and
-``anova_row_side``).
+experiment's recovery and mean settling frame by row and side, and the settling frame on row
+and side with the target as the unit (row and side are properties of the target; its reaches are
+repeated measurements): the two-way ANOVA of the 16 per-target means (residual df 11) and the
+mixed model with the target as grouping factor, then, for comparison only, the trial-level ANOVA
+(``models/reaching/experiment.py``'s ``run_experiment``, ``anova_row_side``, ``mixed_row_side``).
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ import numpy as np
 import ppl_ige as ige
 from ppl_ige import goals as G
 from ppl_ige.models import reaching as R
+from ppl_ige.models.reaching.experiment import mixed_row_side
 
 SETTINGS = [(0.1, 0.15, 0.02), (0.0, 0.2, 0.03), (0.3, 0.1, 0.02)]
 """(a s, b s/bit, width m): arrivals between about 0.6 and 1.0 s for the 0.15-0.48 m reaches."""
@@ -61,7 +64,12 @@ def run(scene, label, reaches, method):
     print("mean settling frame by side:", trials.groupby("side").settling_frame.mean().round(1).to_dict())
     print("mean settling frame by target (4x4):\n",
           trials.groupby("target").settling_frame.mean().to_numpy().reshape(4, 4).round(1))
+    print("two-way ANOVA on the 16 per-target means (the target is the unit; residual df 11):")
     print(R.anova_row_side(trials).round(4).to_string())
+    print("mixed model, target as grouping factor (statsmodels MixedLM, REML, Wald chi2):")
+    print(mixed_row_side(trials).round(4).to_string())
+    print(f"for comparison only, every reach as a unit (pseudo-replicated; residual df {len(trials) - 5}):")
+    print(R.anova_row_side(trials, unit="trial").round(4).to_string())
 
 
 def main():
