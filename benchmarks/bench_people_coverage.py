@@ -1,0 +1,155 @@
+"""Coverage of bias-corrected intervals on the crossed subject x scenario bootstrap, where the true r
+is known, with the Monte-Carlo standard error of each coverage.
+
+    OPENBLAS_NUM_THREADS=1 python benchmarks/bench_people_coverage.py [--datasets 1000] [--boot 1000]
+                                                                    [--scenario-factor 1 ...]
+
+The synthetic people and designs of ``bench_people.py --part coverage`` (the authors' BToM
+predictions at their beta, noise levels estimated from the real ratings by moments; Experiment 1
+desires and beliefs, 16 subjects x 73 scenarios; Experiment 2, 176 x 19), the same crossed
+resamples (subjects' counts weight the means, scenarios' counts weight the correlation), and four
+95% intervals from the same replicates, all on Fisher's z = atanh(r):
+
+* **basic** (the library's default): ``[2 z - z*(0.975), 2 z - z*(0.025)]``;
+* **BC**, bias-corrected percentile (Efron 1987, acceleration 0): percentiles
+  ``Phi(2 z0 + z_alpha)``, ``z0 = Phi^-1(fraction of z* below z)``;
+* **BCa** with a crossed jackknife acceleration: ``Phi(z0 + (z0 + z_a) / (1 - a (z0 + z_a)))``,
+  ``a = sum U^3 / (6 (sum U^2)^(3/2))`` over the delete-one-subject and delete-one-scenario
+  jackknife influence values together, ``U_j = ((n_f - 1) / n_f) (mean_f - z_(-j))`` for factor
+  f of n_f levels. Pooling the two factors' influence values is the linear approximation of a
+  statistic of two crossed random factors (its variance and third cumulant are sums over the
+  factors, Owen 2007, Ann. Appl. Stat. 1:1108); there is no standard BCa for this design, so
+  this is a construction, checked here by its coverage;
+* **studentized-z**: the basic interval's centre with the bootstrap standard deviation of z*
+  replaced by the crossed jackknife's, ``z -+ 1.96 sd_jack`` with ``sd_jack^2`` the sum over both
+  factors of ``(n_f - 1) / n_f sum (z_(-j) - mean_f)^2`` (a normal-theory interval, no resampling).
+
+``--scenario-factor k`` repeats the simulation with k times each experiment's scenarios (the
+same subjects), to show whether the shortfall shrinks as the scenario factor grows. Coverage is
+printed with its Monte-Carlo standard error ``sqrt(p (1 - p) / datasets)``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import os
+import time
+
+import numpy as np
+from scipy.stats import norm
+
+from ppl_ige.models.btom.people.against import (
+    _summarize,
+    _weighted_means,
+    bootstrap_summaries,
+    scenario_weights,
+    weighted_pearson,
+)
+from ppl_ige.models.btom.people.simulation import noise_levels, synthetic_people, true_correlation
+
+METHODS = ("basic", "BC", "BCa", "studentized-z")
+LEVEL = 0.95
+
+
+def _z(r):
+    return np.arctanh(np.clip(r, -1 + 1e-12, 1 - 1e-12))
+
+
+def replicates(point, boot, predicted, seed: int) -> np.ndarray:
+    """z of each crossed replicate: subjects' resampled summaries ``boot`` (B, S, K), scenario
+    counts from :func:`scenario_weights` (B, S) weighting the correlation with ``predicted`` (S*K,)."""
+    counts = scenario_weights(point.shape[0], len(boot), seed)
+    weights = np.repeat(counts, point.shape[1], axis=1)
+    return _z(weighted_pearson(boot.reshape(len(boot), -1), predicted, weights))
+
+
+def jackknife(ratings, m, experiment: int, quantity: str) -> list[np.ndarray]:
+    """Delete-one z for each factor: [(subjects,), (scenarios,)]."""
+    n, S = ratings.shape[0], ratings.shape[1]
+    leave = 1.0 - np.eye(n)                                            # (n, n) subject weights
+    subj = _summarize(_weighted_means(ratings, leave), experiment, quantity)       # (n, S, K)
+    z_subj = _z(weighted_pearson(subj.reshape(n, -1), m.ravel()))
+    full = _summarize(_weighted_means(ratings, np.ones((1, n))), experiment, quantity)[0]
+    keep = np.repeat(1.0 - np.eye(S), m.shape[1], axis=1)              # (S, S*K) scenario weights
+    z_scen = _z(weighted_pearson(full.ravel(), m.ravel(), keep))
+    return [z_subj, z_scen]
+
+
+def intervals(z_hat: float, zs: np.ndarray, jack: list[np.ndarray]) -> dict:
+    """The four intervals of the module docstring, as r."""
+    zs = zs[np.isfinite(zs)]
+    alpha = (1 - LEVEL) / 2
+    q = norm.ppf([alpha, 1 - alpha])
+    out = {"basic": (2 * z_hat - np.percentile(zs, 100 * (1 - alpha)),
+                     2 * z_hat - np.percentile(zs, 100 * alpha))}
+    frac = np.clip(np.mean(zs < z_hat) + 0.5 * np.mean(zs == z_hat), 0.5 / len(zs), 1 - 0.5 / len(zs))
+    z0 = norm.ppf(frac)
+    out["BC"] = tuple(np.percentile(zs, 100 * norm.cdf(2 * z0 + q)))
+    U = np.concatenate([(len(j) - 1) / len(j) * (j.mean() - j) for j in jack])
+    a = (U**3).sum() / (6 * (U**2).sum() ** 1.5)
+    out["BCa"] = tuple(np.percentile(zs, 100 * norm.cdf(z0 + (z0 + q) / (1 - a * (z0 + q)))))
+    var = sum((len(j) - 1) / len(j) * ((j - j.mean()) ** 2).sum() for j in jack)
+    out["studentized-z"] = (z_hat + q[0] * np.sqrt(var), z_hat + q[1] * np.sqrt(var))
+    return {k: (float(np.tanh(lo)), float(np.tanh(hi))) for k, (lo, hi) in out.items()}
+
+
+def coverage(pool, params, n_subjects, n_scenarios, n_datasets, n_boot, experiment, quantity, seed=2027):
+    """Per method the fraction of data sets whose interval holds the true r, misses below/above,
+    median width; the truth and mean estimate (data set d as ``people_simulation.coverage``)."""
+    truth = true_correlation(pool, params, experiment=experiment, quantity=quantity, seed=seed + 1)
+    cis, est = {k: [] for k in METHODS}, []
+    for d in range(n_datasets):
+        rng = np.random.default_rng([seed, d])
+        m = pool[rng.integers(0, len(pool), n_scenarios)]
+        people = synthetic_people(m, params, n_subjects, rng, experiment=experiment, quantity=quantity)
+        point, boot = bootstrap_summaries(people, quantity, people.scenarios, n_boot, d)
+        z_hat = float(_z(weighted_pearson(point.ravel(), m.ravel())))
+        zs = replicates(point, boot, m.ravel(), d)
+        jack = jackknife(people.ratings[quantity], m, experiment, quantity)
+        for k, ci in intervals(z_hat, zs, jack).items():
+            cis[k].append(ci)
+        est.append(np.tanh(z_hat))
+    rows = {}
+    for k, v in cis.items():
+        lo, hi = np.array(v).T
+        p = float(np.mean((lo <= truth) & (truth <= hi)))
+        rows[k] = {"coverage": p, "se": float(np.sqrt(p * (1 - p) / n_datasets)),
+                   "below": float(np.mean(hi < truth)), "above": float(np.mean(lo > truth)),
+                   "width": float(np.median(hi - lo))}
+    return truth, float(np.mean(est)), rows
+
+
+def main():
+    from bench_people import _designs
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--data", help="BToM data directory (default: as ppl-ige finds it)")
+    ap.add_argument("--datasets", type=int, default=1000)
+    ap.add_argument("--boot", type=int, default=1000)
+    ap.add_argument("--scenario-factor", type=int, action="append", default=None,
+                    help="scenarios per data set as a multiple of the experiment's (repeatable; default 1)")
+    args = ap.parse_args()
+    factors = args.scenario_factor or [1]
+    print(f"{datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d %H:%M} UTC, load average "
+          f"{' '.join(f'{x:.1f}' for x in os.getloadavg())}; {args.datasets} data sets, "
+          f"{args.boot} resamples\n")
+    print("| design | subjects x scenarios | true r | mean r | interval | coverage +- MC se | misses below / "
+          "above | median width |")
+    print("|---|---|---|---|---|---|---|---|")
+    for label, experiment, quantity, m, ratings in _designs(args.data):
+        params = noise_levels(ratings, m)
+        for f in factors:
+            t0 = time.perf_counter()
+            truth, mean_r, rows = coverage(m, params, len(ratings), f * len(m), args.datasets, args.boot,
+                                           experiment, quantity)
+            wall = time.perf_counter() - t0
+            for i, (k, row) in enumerate(rows.items()):
+                head = (f"| {label} ({wall:.0f} s) | {len(ratings)} x {f * len(m)} | {truth:.3f} | "
+                        f"{mean_r:.3f}" if i == 0 else "| | | |")
+                print(f"{head} | {k} | {row['coverage']:.3f} +- {row['se']:.3f} | {row['below']:.3f} / "
+                      f"{row['above']:.3f} | {row['width']:.3f} |", flush=True)
+
+
+if __name__ == "__main__":
+    main()
