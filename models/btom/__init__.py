@@ -6,10 +6,10 @@ Subpackages, each importing only the ones before it:
 * :mod:`.data`: finding, reading and checking the authors' data (:mod:`.data.files`,
   :mod:`.data.schemas`, :mod:`.data.checks`), people's judgments in the long CSV format
   (:mod:`.data.judgments`), converting and fetching the release (:mod:`.data.release`,
-  :mod:`.data.fetch`).
+  :mod:`.data.fetch`; Experiment 2's stimuli built in code from the authors' MATLAB:
+  :mod:`.data.cart_layout`, :mod:`.data.cart_stimuli`). It imports nothing else of the family.
 * :mod:`.trucks` (Experiment 1) and :mod:`.carts` (Experiment 2): ``world``, ``model`` (the
-  agent and the observer program), ``experiment`` (the runner), ``plots``; Experiment 2's
-  stimuli built in code (:mod:`.carts.stimuli`).
+  agent and the observer program), ``experiment`` (the runner), ``plots``.
 * :mod:`.lesions` (TrueBelief and NoCost as handlers over the same observer program) and
   :mod:`.results` (what a run returns), shared by both experiments.
 * :mod:`.people`: the models held against people's judgments (correlations, bootstrap,

@@ -22,7 +22,7 @@ MOVED = {
     "trucks_world": "trucks.world", "trucks_model": "trucks.model", "trucks_experiment": "trucks.experiment",
     "trucks_plots": "trucks.plots",
     "carts_world": "carts.world", "carts_model": "carts.model", "carts_experiment": "carts.experiment",
-    "carts_plots": "carts.plots", "carts_stimuli": "carts.stimuli",
+    "carts_plots": "carts.plots", "carts_stimuli": "data.cart_stimuli",
     "against_people": "people.against", "people_comparison": "people.comparison", "people_cv": "people.cv",
     "people_plots": "people.plots", "people_simulation": "people.simulation",
     "data_schemas": "data.checks", "fetch": "data.fetch", "release": "data.release",

@@ -5,7 +5,7 @@ commit :data:`RELEASE_COMMIT`, laid out as in that repository) holds MATLAB ``.m
 :func:`convert_exp1` builds ``exp1_stimuli.json``, ``exp1_percepts.json`` and
 ``exp1_reference_predictions.json`` from them; :func:`convert_exp2` builds
 ``exp2_reference_predictions.json`` and ``exp2_stimuli.json`` (Experiment 2's stimuli exist in
-the release only as MATLAB code, which :mod:`.carts.stimuli` encodes);
+the release only as MATLAB code, which :mod:`.cart_stimuli` encodes);
 :func:`convert_people` turns people's judgments into the long CSV of :mod:`.data.judgments`
 (``exp1_people.csv``, ``exp2_people.csv``); :func:`convert_motion_heuristic` the authors'
 motion-heuristic predictions into ``exp1_motion_heuristic.json`` and
@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 import scipy.io
 
-from ..carts.stimuli import exp2_stimuli
+from .cart_stimuli import exp2_stimuli
 from .files import ANALYSED_EXCLUDED
 from .judgments import People, load_exp1_people, load_exp2_people, write_people_csv
 
@@ -263,7 +263,7 @@ def convert_exp1(release_dir: str | os.PathLike) -> dict[str, object]:
 
 def convert_exp2(release_dir: str | os.PathLike) -> dict[str, object]:
     """``exp2_reference_predictions.json`` from ``WhatisWhere/Data/*/results/results.mat``, and
-    ``exp2_stimuli.json`` from :func:`.carts.stimuli.exp2_stimuli` (code, not release files).
+    ``exp2_stimuli.json`` from :func:`.cart_stimuli.exp2_stimuli` (code, not release files).
 
     Each model's ``results`` is (6 arrangements, 19 scenarios in model order, 20 betas),
     reordered to [beta][scenario][arrangement] and rounded to 5 decimals; ``beta_values`` is

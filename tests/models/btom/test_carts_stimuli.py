@@ -1,4 +1,4 @@
-"""Experiment 2's stimuli built in code (:mod:`ppl_ige.models.btom.carts.stimuli`) against the
+"""Experiment 2's stimuli built in code (:mod:`ppl_ige.models.btom.data.cart_stimuli`) against the
 project's ``exp2_stimuli.json``."""
 
 from __future__ import annotations
@@ -11,8 +11,8 @@ from pathlib import Path
 import pytest
 import torch
 
-from ppl_ige.models.btom.carts.stimuli import exp2_stimuli
 from ppl_ige.models.btom.carts.world import _build_scene
+from ppl_ige.models.btom.data.cart_stimuli import exp2_stimuli
 
 # Prose explanations the module words in its own way: compared only as present and textual.
 PROSE_KEYS = frozenset({"conventions", "rated_arrangements_note", "note", "rule", "definition", "meaning",

@@ -78,9 +78,9 @@ def test_the_session_data_pass():
 
 
 def test_the_stimuli_built_in_code_pass():
-    """:func:`.carts.stimuli.exp2_stimuli` (written as ``exp2_stimuli.json`` on a user's machine)
+    """:func:`.data.cart_stimuli.exp2_stimuli` (written as ``exp2_stimuli.json`` on a user's machine)
     is of the format."""
-    from ppl_ige.models.btom.carts.stimuli import exp2_stimuli
+    from ppl_ige.models.btom.data.cart_stimuli import exp2_stimuli
 
     document = json.loads(json.dumps(exp2_stimuli()))
     check_document(document, DATA_FILE_SCHEMAS["exp2_stimuli.json"], "exp2_stimuli()")
@@ -92,10 +92,10 @@ def test_checking_the_files_is_fast(reference_dir):
     big arrays; the per-number schema took about 0.5 s on the reference predictions alone)."""
     for name in FILES:
         read_json(reference_dir / name)  # the validators are built once
-    start = time.perf_counter()
+    start = time.process_time()             # CPU time: the wall time of a loaded machine is not the code's
     for name in FILES:
         read_json(reference_dir / name)
-    assert time.perf_counter() - start < 2.0  # about 0.25 s; generous for a busy machine
+    assert time.process_time() - start < 2.0  # about 0.25 s
 
 
 # ------------------------------------------------------------------------------------------------

@@ -2,7 +2,7 @@
 (github.com/clbaker/BToM, ``WhatisWhere/model/create_scenario.m``, ``pomdpx_state_trans.m``,
 ``update_location.m``): the 6x3 grid and its walls, the cart spots, the states before and after
 the walk, the six actions, the 24 worlds' poses, the 19 scenarios' action sequences, their
-presentation order, rewards, costs and discount, and the moves on the grid. :mod:`.stimuli`
+presentation order, rewards, costs and discount, and the moves on the grid. :mod:`.cart_stimuli`
 builds the file ``exp2_stimuli.json`` from them.
 
 Indices are 1-based as in MATLAB: cell x + 6 (y - 1), y = 1 the corridor; states 19 (limbo

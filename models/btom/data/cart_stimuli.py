@@ -34,7 +34,7 @@ from __future__ import annotations
 
 __all__ = ["exp2_stimuli"]
 
-from .layout import (  # noqa: F401 - the layout's names stay importable here, as before the split
+from .cart_layout import (  # noqa: F401 - the layout's names stay importable here, as before the split
     ACTION_COST,
     ACTIONS,
     BETA_START,
