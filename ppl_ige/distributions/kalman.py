@@ -65,6 +65,9 @@ def covariance_step(P, H, R, F=None, Q=None, seen=True) -> KalmanStep:
     """
     if F is not None and Q is None:
         raise ValueError("covariance_step: F given without Q")
+    if isinstance(P, np.ndarray) and isinstance(H, np.ndarray) and isinstance(R, np.ndarray) and (
+            F is None or isinstance(F, np.ndarray) and isinstance(Q, np.ndarray)):
+        return _numpy_step(P, H, R, F, Q, seen)  # the filters' loops: no conversion per frame
     if torch.is_tensor(P):
         return _torch_step(P, *(None if a is None else torch.as_tensor(a, dtype=P.dtype)
                                 for a in (H, R, F, Q)), seen)
