@@ -86,7 +86,8 @@ def _latent_and_observed(trace):
             latent.append(name)
         else:
             raise ValueError(
-                f"enumerate: latent site {name!r} ({type(site['fn']).__name__}) cannot be enumerated; "
+                f"enumerate_posterior: latent site {name!r} ({type(site['fn']).__name__}) cannot be "
+                "enumerated; "
                 "only discrete latents are supported (use importance or smc for continuous ones)"
             )
     return latent, observed
@@ -227,7 +228,7 @@ def __getattr__(name):
 
 def deprecated_enumerate():
     """:func:`enumerate_posterior`, after a ``DeprecationWarning`` that names it."""
-    warnings.warn("ppl_ige.inference.enumerate_posterior is now ppl_ige.inference.enumerate_posterior (the old name "
+    warnings.warn("ppl_ige.inference.enumerate is now ppl_ige.inference.enumerate_posterior (the old name "
                   "shadowed the built-in); the old name goes in the next release", DeprecationWarning,
                   stacklevel=3)
     return enumerate_posterior

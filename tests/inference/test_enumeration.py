@@ -99,3 +99,12 @@ def test_plated_observations_are_contracted():
     post = enumerate_posterior(model, ys)
     assert torch.allclose(post.probs("g"), torch.softmax(lp, 0), atol=1e-6)
     assert math.isclose(post.log_evidence, float((lp + math.log(0.5)).logsumexp(0)), rel_tol=1e-6)
+
+
+def test_the_old_name_warns_and_names_the_new_one():
+    import ppl_ige.inference as inference
+
+    new = r"ppl_ige\.inference\.enumerate is now ppl_ige\.inference\.enumerate_posterior"
+    with pytest.warns(DeprecationWarning, match=new):
+        old = inference.enumerate
+    assert old is enumerate_posterior
