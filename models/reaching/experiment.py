@@ -73,7 +73,7 @@ def run_experiment(scene: ReachingScene, reaches_per_target: int = 5, seed: int 
         timed_observations,
         timed_posterior,
     )
-    from ppl_ige.inference import enumerate_posterior as enumerate_model
+    from ppl_ige.inference import enumerate_posterior
 
     if method not in ("enumerate", "online"):
         raise ValueError(f"run_experiment: method must be 'enumerate' or 'online', got {method!r}")
@@ -116,7 +116,7 @@ def run_experiment(scene: ReachingScene, reaches_per_target: int = 5, seed: int 
                 probs, log_evidence = post.goal.numpy(), float(post.log_evidence[-1])
             else:
                 program = timed_goal_model if model == "free" else fixed_timing(timed.grid, timed_goal_model)
-                post = enumerate_model(program, scene, y, timed, max_plate_nesting=0)
+                post = enumerate_posterior(program, scene, y, timed, max_plate_nesting=0)
                 probs, log_evidence = post.step_probs(scene.goal_name).numpy(), float(post.log_evidence)
             posteriors[(g, r)] = probs
             row, col = target_row_col(g)

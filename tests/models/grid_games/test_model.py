@@ -112,7 +112,7 @@ def test_enumerate_on_the_program_equals_the_direct_bayes_update(tables, name, w
         rnd = gg.play_round(game, rng, coop, tab.compete, np.array(intentions))
         for observer in (0, 1):
             states, moves = observed(rnd, observer)
-            post = inference.enumerate(gg.intention_model, game, observer, states, moves, w=w,
+            post = inference.enumerate_posterior(gg.intention_model, game, observer, states, moves, w=w,
                                        norm_counts=torch.from_numpy(counts) if norm else None,
                                        norm_weight=norm)
             assert post.support("cooperative").tolist() == [0.0, 1.0]
@@ -126,8 +126,8 @@ def test_the_intention_latent_picks_the_planner_behind_plan_and_plans_are_cached
     rnd = cooperative_rounds(tables, "D", n=1)[0]
     states, moves = observed(rnd, 0)
     with ige.handlers.cache() as c, ige.handlers.record(types=("plan",)) as rec:
-        inference.enumerate(gg.intention_model, d, 0, states, moves)
-        inference.enumerate(gg.intention_model, d, 0, states, moves)
+        inference.enumerate_posterior(gg.intention_model, d, 0, states, moves)
+        inference.enumerate_posterior(gg.intention_model, d, 0, states, moves)
     planners = [type(e["kwargs"]["planner"]).__name__ for e in rec.entries]
     assert planners[:3] == ["LevelKPlanner", "JointPlanner", "ByIntention"]   # nested plans finish first
     assert c.misses == 3 and c.hits == 1                     # the second inference reuses the plans
@@ -151,7 +151,8 @@ def test_beta_to_zero_leaves_the_posterior_at_the_prior(tables):
     d = gg.make_game("D")
     rnd = cooperative_rounds(tables, "D", n=1)[0]
     for prior in (0.5, 0.3):
-        post = inference.enumerate(gg.intention_model, d, 1, *observed(rnd, 1), beta=0.0, prior=prior)
+        post = inference.enumerate_posterior(gg.intention_model, d, 1, *observed(rnd, 1), beta=0.0,
+                                             prior=prior)
         np.testing.assert_allclose(post.step_probs("cooperative")[:, 1].numpy(), prior, atol=1e-12)
     match = gg.play_match("D", rounds=4, seed=0, beta=0.0)
     # moves carry no evidence: every belief stays at its round's prior (which reciprocity moves)
@@ -161,7 +162,7 @@ def test_beta_to_zero_leaves_the_posterior_at_the_prior(tables):
 def test_a_lesion_is_the_program_with_a_point_mass_prior(tables):
     d = gg.make_game("D")
     rnd = cooperative_rounds(tables, "D", n=1, intentions=(0, 0))[0]       # competitive moves
-    post = inference.enumerate(gg.intention_model, d, 0, *observed(rnd, 0), prior=1.0)
+    post = inference.enumerate_posterior(gg.intention_model, d, 0, *observed(rnd, 0), prior=1.0)
     assert post.probs("cooperative")[1] > 1 - 1e-6
     for lesion, p in [("only-cooperate", 1.0), ("only-compete", 0.0)]:
         match = gg.play_match("A", rounds=5, seed=3, lesion=lesion, tables=tables["A"])
@@ -172,7 +173,7 @@ def test_the_intention_program_runs_under_smc(tables):
     d = gg.make_game("D")
     rnd = cooperative_rounds(tables, "D", n=1, seed=4, intentions=(1, 0))[0]
     states, moves = observed(rnd, 0)
-    exact = inference.enumerate(gg.intention_model, d, 0, states, moves)
+    exact = inference.enumerate_posterior(gg.intention_model, d, 0, states, moves)
     post = inference.smc(gg.intention_model, d, 0, states, moves, num_particles=2000, seed=0)
     np.testing.assert_allclose(post.step_probs("cooperative")[:, 1].numpy(),
                                exact.step_probs("cooperative")[:, 1].numpy(), atol=0.05)
@@ -182,9 +183,9 @@ def test_the_intention_program_runs_under_smc(tables):
 def test_intention_model_rejects_bad_input():
     d = gg.make_game("D")
     with pytest.raises(ValueError, match="observer"):
-        inference.enumerate(gg.intention_model, d, 2, [d.start_state], [0])
+        inference.enumerate_posterior(gg.intention_model, d, 2, [d.start_state], [0])
     with pytest.raises(ValueError, match="states but"):
-        inference.enumerate(gg.intention_model, d, 0, [d.start_state], [0, 1])
+        inference.enumerate_posterior(gg.intention_model, d, 0, [d.start_state], [0, 1])
     with pytest.raises(ValueError, match="unknown grid game"):
         gg.make_game("E")
     with pytest.raises(ValueError, match="unknown lesion"):
