@@ -4,15 +4,14 @@ All return a :class:`Posterior`. ``enumerate``, the old name of :func:`enumerate
 imports for one release with a ``DeprecationWarning``.
 """
 
-from .enumeration import deprecated_enumerate, enumerate_posterior
+from ppl_ige.deprecation import renamed_exports
+
+from .enumeration import enumerate_posterior
 from .importance import importance
 from .posterior import Posterior
 from .smc import smc
 
 __all__ = ["enumerate_posterior", "importance", "smc", "Posterior"]
 
-
-def __getattr__(name):
-    if name == "enumerate":
-        return deprecated_enumerate()
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+__getattr__ = renamed_exports(__name__, {"enumerate": "enumerate_posterior"}, globals(),
+                              "the old name shadowed the built-in")

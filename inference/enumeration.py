@@ -17,14 +17,14 @@ log-probability tensor over those dimensions. Two ways to contract them:
 
 from __future__ import annotations
 
-import warnings
-
 import pyro
 import torch
 from pyro import poutine
 from pyro.infer import TraceEnum_ELBO, config_enumerate
 from pyro.poutine.messenger import Messenger
 from pyro.poutine.util import site_is_subsample
+
+from ppl_ige.deprecation import renamed_exports
 
 from .posterior import Posterior
 
@@ -219,16 +219,6 @@ def enumerate_posterior(model, *args, max_plate_nesting: int | None = None, step
     return _general_posterior(model, args, kwargs, trace, latent, observed, max_plate_nesting, steps)
 
 
-def __getattr__(name):
-    """``enumerate``, the old name of :func:`enumerate_posterior`, for one release, with a warning."""
-    if name == "enumerate":
-        return deprecated_enumerate()
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def deprecated_enumerate():
-    """:func:`enumerate_posterior`, after a ``DeprecationWarning`` that names it."""
-    warnings.warn("ppl_ige.inference.enumerate is now ppl_ige.inference.enumerate_posterior (the old name "
-                  "shadowed the built-in); the old name goes in the next release", DeprecationWarning,
-                  stacklevel=3)
-    return enumerate_posterior
+# the old name, for one release, with a warning
+__getattr__ = renamed_exports(__name__, {"enumerate": "enumerate_posterior"}, globals(),
+                              "the old name shadowed the built-in")

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import warnings
 
-__all__ = ["renamed"]
+__all__ = ["renamed", "renamed_exports"]
 
 
 class renamed:
@@ -29,3 +29,24 @@ class renamed:
         warnings.warn(f"{self.owner}.{self.old} is now {self.owner}.{self.new}; the old name goes in the "
                       "next release", DeprecationWarning, stacklevel=2)
         return getattr(obj, self.new)
+
+
+def renamed_exports(module: str, names: dict[str, str], namespace: dict, why: str = ""):
+    """A module's ``__getattr__`` (PEP 562) for its public names that were renamed: reading an old
+    name warns (``DeprecationWarning``, naming the new one) and returns the new object.
+
+    :param module: the module's ``__name__``.
+    :param names: old name -> new name (defined in ``namespace``).
+    :param namespace: the module's ``globals()``.
+    :param why: a reason for the message (e.g. "the old name shadowed the built-in").
+    """
+
+    def __getattr__(name):
+        if name in names:
+            reason = f" ({why})" if why else ""
+            warnings.warn(f"{module}.{name} is now {module}.{names[name]}{reason}; the old name goes in the "
+                          "next release", DeprecationWarning, stacklevel=2)
+            return namespace[names[name]]
+        raise AttributeError(f"module {module!r} has no attribute {name!r}")
+
+    return __getattr__

@@ -23,23 +23,16 @@ may not know (what a hidden spot holds, where the carts are).
 from __future__ import annotations
 
 import typing
-import warnings
 from typing import Any, Protocol, runtime_checkable
+
+from .deprecation import renamed_exports
 
 __all__ = ["BodyLike", "Task", "TrajectoryTask", "Planner", "PlanLike", "SensorLike", "Agent", "POMDP",
            "GoalScene", "require"]
 
-_DEPRECATED = {"Body": "BodyLike", "Plan": "PlanLike", "Sensor": "SensorLike"}
-
-
-def __getattr__(name):
-    """The protocols' old names (``Body``, ``Plan``, ``Sensor``), for one release, with a warning."""
-    if name in _DEPRECATED:
-        warnings.warn(f"ppl_ige.protocols.{name} is now ppl_ige.protocols.{_DEPRECATED[name]} (the old "
-                      "name shared a class's); the old name goes in the next release", DeprecationWarning,
-                      stacklevel=2)
-        return globals()[_DEPRECATED[name]]
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+# the protocols' old names, for one release, with a warning
+__getattr__ = renamed_exports(__name__, {"Body": "BodyLike", "Plan": "PlanLike", "Sensor": "SensorLike"},
+                              globals(), "the old name shared a class's")
 
 
 _SATISFIED: set = set()  # (type, protocol) pairs already checked: isinstance on a Protocol costs ~20 µs
