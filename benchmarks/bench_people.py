@@ -10,7 +10,7 @@ Parts (all by default):
   the three models; (b) the whole comparison of ``ppl-ige food-trucks --compare-people``: three
   models, the authors' 20 betas, ``--boot`` resamples of subjects and scenarios, the
   cross-validation; (c) the statistics alone. Prints the ratios (b)/(a) and (c)/(a).
-* ``coverage``: synthetic people (:mod:`models.btom.people.simulation`) from the authors' BToM
+* ``coverage``: synthetic people (:mod:`models.btom.people.synthetic`) from the authors' BToM
   predictions at their beta, with the noise levels estimated from the real ratings by moments,
   in each experiment's design (Experiment 1: 16 subjects x 73 scenarios x 3 options, desires and
   beliefs; Experiment 2: 176 x 19 x 6); ``--datasets`` data sets each, ``--boot`` resamples;
@@ -35,7 +35,7 @@ import numpy as np
 from ppl_ige.models.btom.data import load_exp1, load_exp2, load_motion_heuristic, load_people
 from ppl_ige.models.btom.people.against import _select, analysed_scenarios, exp2_in_release_order
 from ppl_ige.models.btom.people.comparison import DEFAULT_BETA, MODELS, compare_with_people
-from ppl_ige.models.btom.people.simulation import INTERVALS, coverage, noise_levels
+from ppl_ige.models.btom.people.synthetic import INTERVALS, coverage, noise_levels
 from ppl_ige.models.btom.trucks.experiment import run_experiment1
 from ppl_ige.threads import torch_threads
 

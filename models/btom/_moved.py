@@ -24,7 +24,7 @@ MOVED = {
     "carts_world": "carts.world", "carts_model": "carts.model", "carts_experiment": "carts.experiment",
     "carts_plots": "carts.plots", "carts_stimuli": "data.cart_stimuli",
     "against_people": "people.against", "people_comparison": "people.comparison", "people_cv": "people.cv",
-    "people_plots": "people.plots", "people_simulation": "people.simulation",
+    "people_plots": "people.plots", "people_simulation": "people.synthetic",
     "data_schemas": "data.checks", "fetch": "data.fetch", "release": "data.release",
 }
 """Old module (under ``ppl_ige.models.btom``) -> its new place (under the same package)."""

@@ -1,5 +1,5 @@
 """The BToM data: the authors' release (clbaker/BToM) converted to JSON and CSV files on the
-user's machine, never files of this repository.
+user's machine, never files of this repository. This package imports nothing else of the family.
 
 * :mod:`.files`: where the data live and loading both experiments (its names are this package's,
   ``from ppl_ige.models.btom.data import load_exp1`` as before the package);
@@ -7,7 +7,8 @@ user's machine, never files of this repository.
   and cross-references;
 * :mod:`.judgments`: people's judgments in the long CSV format;
 * :mod:`.release` and :mod:`.fetch`: converting the authors' release and downloading it
-  (``ppl-ige data fetch``).
+  (``ppl-ige data fetch``); :mod:`.cart_layout` and :mod:`.cart_stimuli`: Experiment 2's
+  stimuli, which the release holds only as MATLAB code, built in code.
 """
 
 from .files import (  # the data API, at ppl_ige.models.btom.data as before the package

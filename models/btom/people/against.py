@@ -23,7 +23,7 @@ so the resampled r sit below the estimate as the estimate sits below the populat
 issue that brought this in found Experiment 1's r at the 74th-80th percentile of its bootstrap):
 the basic interval reflects that shift back, the percentile interval keeps it. Basic rather than
 BCa because BCa's acceleration needs a jackknife, which has no standard form for a crossed
-two-factor design; on z because r is bounded and skewed. :mod:`.people.simulation` checks the
+two-factor design; on z because r is bounded and skewed. :mod:`.people.synthetic` checks the
 coverage where the true r is known (benchmarks/bench_people.py, RESULTS.md).
 """
 

@@ -4,7 +4,7 @@ people whose truth is known: no data needed.
 - the crossed bootstrap (subjects and scenarios resampled together, counts as weights) equals a
   literal loop that resamples rows and columns of the ratings;
 - its basic interval covers the true r about 95% of the time where the truth is known
-  (:mod:`models.btom.people.simulation`), where the pre-issue interval (subjects only,
+  (:mod:`models.btom.people.synthetic`), where the pre-issue interval (subjects only,
   percentile) does not;
 - ``n_boot = 0`` means no interval;
 - the cross-validated beta is scored on subjects and scenarios it was not fitted to.
@@ -13,7 +13,7 @@ people whose truth is known: no data needed.
 import numpy as np
 import pytest
 
-from ppl_ige.models.btom.people import simulation as ps
+from ppl_ige.models.btom.people import synthetic as ps
 from ppl_ige.models.btom.people.against import (
     best_beta,
     bootstrap_summaries,
