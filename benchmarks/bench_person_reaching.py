@@ -12,7 +12,8 @@ Readers, each giving the predicted item (and P(item)) after every frame of a rec
   ``timed_plan_and_infer`` with free timing ("model (default)") and its fixed-timing lesion
   ("..., fixed timing"); the MAP item is the argmax (lowest index on ties);
 * with the fit (``--scene``, a scene file of ``ppl-ige fit reach`` on ``train``, or ``--fit``, the
-  same fit made in this run): the same two;
+  same fit made in this run): the same two, and the straight-path lesion ("..., straight paths":
+  the fitted scene without its path offset, every other fitted value kept);
 * the baselines of :mod:`ppl_ige.models.reaching.person_baselines`: nearest item, heading,
   and the nearest neighbour of the movement so far among the ``train`` reaches; their
   temperatures (for probabilities) tuned on ``train`` (the nearest neighbour leave-one-out).
@@ -29,6 +30,7 @@ not the benchmark).
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import datetime
 import os
 import platform
@@ -111,6 +113,7 @@ def load(args):
             raise BenchError(f"--scene {args.scene}: {e}") from None
         if fitted.targets.shape != items.shape or not np.allclose(fitted.targets, items, atol=1e-9):
             raise BenchError(f"--scene {args.scene}: its targets are not the items of {folder / 'items.csv'}")
+        args.fit_record = fitted.fit  # the page reports the fit the scene file carries
         if fitted.rate_hz != args.rate:
             raise BenchError(f"--scene {args.scene}: rate {fitted.rate_hz:g} Hz, the data's --rate is "
                              f"{args.rate:g}")
@@ -226,9 +229,10 @@ def figure(path, readings, summary, valid, example_reader, names, rate):
     fig, ax = plt.subplots(1, 3, figsize=(16, 4.8))
     styles, colours = {}, {}
     for name in readings:                      # a lesion in its model's colour, dashed
-        key = name.replace(", fixed timing", "")
+        key = name.replace(", fixed timing", "").replace(", straight paths", "")
         colours.setdefault(key, plt.get_cmap("tab10")(len(colours)))
-        styles[name] = dict(color=colours[key], ls="--" if "fixed" in name else "-")
+        ls = "--" if "fixed" in name else ":" if "straight" in name else "-"
+        styles[name] = dict(color=colours[key], ls=ls)
         ax[0].plot(CURVE, accuracy_curve(readings[name], valid), marker=".", label=name, **styles[name])
     tf = list(TARGETS["acc"])
     ax[0].plot(tf, [TARGETS["acc"][f] for f in tf], "kx", ms=9, mew=2,
@@ -319,11 +323,18 @@ def page(args, summary, differences, seconds, temperatures, train, valid, wall, 
     ]
     if getattr(args, "fit_record", None):
         rec = args.fit_record
-        lines += [f"The fit on `train` ({rec['recordings']['used']} reaches, {rec['seconds']:.0f} s wall in "
-                  "this run; 90 % intervals; noise by profile likelihood with a basic bootstrap over "
+        where = "this run" if args.fit else f"the run that wrote `{args.scene}`"
+        cpu = f", {rec['cpu_seconds']:.0f} CPU s" if "cpu_seconds" in rec else ""
+        used = rec["recordings"]["used"]
+        lines += [f"The fit on `train` ({used} reaches, {rec['seconds']:.0f} s wall{cpu} "
+                  f"in {where}; 90 % intervals; noise by profile likelihood with a basic bootstrap over "
                   "recordings, Fitts' law by NUTS):", "",
                   "| parameter | value | 90 % interval | unit |", "|---|---|---|---|"]
         for k, v in rec["parameters"].items():
+            if isinstance(v["value"], list):  # the path offset: a row per coordinate
+                lines += [f"| {k}.{a} | {x:.4g} | {lo:.4g} .. {hi:.4g} | {v['unit']} |"
+                          for a, x, lo, hi in zip("xyz", v["value"], *v["interval"])]
+                continue
             iv = v.get("interval")
             text = f"{iv[0]:.4g} .. {iv[1]:.4g}" if iv else "grid " + "/".join(f"{g:g}" for g in v["grid"])
             edge = " (at the searched grid's edge)" if v.get("at_grid_edge") else ""
@@ -357,6 +368,10 @@ def main(argv=None):
         for timing, suffix in (("free", ""), ("fixed", ", fixed timing")):
             name = label + suffix
             readings[name], seconds[name] = model_readings(scene, valid, timing, name, args.processes)
+    if fitted is not None and fitted.path_offset is not None:
+        name = "model (fit), straight paths"
+        readings[name], seconds[name] = model_readings(dataclasses.replace(fitted, path_offset=None), valid,
+                                                       "free", name, args.processes)
     base_readings, temperatures = baseline_readings(items, train, valid)
     readings.update(base_readings)
     summary, scores = summaries(readings, valid, args.resamples)

@@ -48,7 +48,7 @@ CONTROL_GRID = (0.01, 0.03, 0.1, 0.3)
 DAMPING_GRID = (1.0, 3.0, 10.0)
 SHAPE_STEP = 3.0
 """The factor by which a shape grid (damping, effort) grows past an edge that is its best point."""
-MAX_SHAPE_EXTENSIONS = 2
+MAX_SHAPE_EXTENSIONS = 4
 EFFORT_GRID = (0.1, 1.0, 10.0)
 VIA_WEIGHT_GRID = (10.0, 100.0, 1000.0)
 FINE_STEPS = np.array([0.7, 1.0, 1.4])
@@ -263,7 +263,7 @@ def fit_person(
 
     from .person_path import mid_path_offset
 
-    t_start = time.perf_counter()
+    t_start, cpu_start = time.perf_counter(), time.process_time()
     demos = list(demos)
     rng = np.random.default_rng(seed)
     subset = [
@@ -386,5 +386,6 @@ def fit_person(
                                        "on": "the search subset (train)"},
         "recordings": {"used": len(demos), "search_subset": len(subset), "skipped": list(skipped)},
         "seconds": time.perf_counter() - t_start,
+        "cpu_seconds": time.process_time() - cpu_start,
     }
     return PersonFit(dataclasses.replace(fitted, fit=record), record)
