@@ -1,7 +1,11 @@
 """Beyond one machine: 2 Dask workers against 1 on this machine, the scheduler's cost per item,
 and, from those figures, the wall time of 100,000 recordings on 100 8-core nodes.
 
-    python benchmarks/bench_parallel.py [--reaches 64] [--sweep-models all] [--noop 2000]
+    python benchmarks/bench_parallel.py [--reaches 64] [--sweep-models all] [--noop 2000] [--repeats 3]
+
+Every configuration runs ``--repeats`` rounds (a fresh cluster each, the configurations' order
+rotating), and every figure is printed as its median (min-max) over the rounds, the speed-ups
+paired by round; workers 0 (this process) is the baseline of the same run.
 
 Measures, in one run:
 (a) scoring ``--reaches`` synthetic reaches of the built-in scene (120 frames each, noisy
@@ -20,10 +24,13 @@ from __future__ import annotations
 
 import argparse
 import csv
+import datetime
 import os
 import tempfile
 import time
 from pathlib import Path
+
+import numpy as np
 
 
 def noop(x, *, seed):
@@ -72,9 +79,26 @@ def timed_runs(workers: int, work, items, keys, repeats: int = 2, kwargs=None, c
     return {"start": start, "runs": runs}
 
 
-def bench_reaches(n: int, timing: str | None = "free") -> dict:
+def rounds(n: int, configs, measure) -> dict:
+    """``measure(config)`` for every config, ``n`` rounds, the configs' order rotating each round
+    (so no config always runs first after another's teardown); {config: [result per round]}."""
+    out = {c: [] for c in configs}
+    for r in range(n):
+        order = list(configs)[r % len(configs):] + list(configs)[: r % len(configs)]
+        for c in order:
+            out[c].append(measure(c))
+    return out
+
+
+def spread(values) -> str:
+    """``median (min-max)`` of ``values``."""
+    v = np.asarray(values, dtype=float)
+    return f"{np.median(v):.2f} ({v.min():.2f}-{v.max():.2f})"
+
+
+def bench_reaches(n: int, timing: str | None, repeats: int) -> dict:
     """Score ``n`` reaches as ``batch reach`` does: the timed model by default (``timing``), or
-    (None) the scene's fixed plans."""
+    (None) the scene's fixed plans; ``repeats`` rounds of 0, 1 and 2 workers."""
     from ppl_ige.models.batch.recordings import plan_store, scene_description, score_recording
     from ppl_ige.models.reaching.scene import ReachingScene
     from ppl_ige.parallel import Shared
@@ -85,7 +109,8 @@ def bench_reaches(n: int, timing: str | None = "free") -> dict:
         plans = Shared(plan_store, description, timing)
         items = [(description, p, plans) for p in paths]
         kwargs = {"timing": timing}
-        out = {w: timed_runs(w, score_recording, items, paths, kwargs=kwargs) for w in (0, 1, 2)}
+        out = rounds(repeats, (0, 1, 2),
+                     lambda w: timed_runs(w, score_recording, items, paths, kwargs=kwargs))
         t0 = time.perf_counter()
         store = plan_store(description, timing)
         out["plan_s"] = time.perf_counter() - t0
@@ -96,10 +121,10 @@ def bench_reaches(n: int, timing: str | None = "free") -> dict:
     return out
 
 
-def bench_sweep(models: str) -> dict:
+def bench_sweep(models: str, repeats: int) -> dict:
     from ppl_ige.models.batch.sweeps import beta_key, food_truck_item, parse_betas, plan_food_trucks_store
     from ppl_ige.models.btom.data import find_data_dir
-    from ppl_ige.models.btom.people_comparison import MODELS
+    from ppl_ige.models.btom.people.comparison import MODELS
     from ppl_ige.parallel import Shared
 
     data_dir = str(find_data_dir(None))
@@ -111,13 +136,15 @@ def bench_sweep(models: str) -> dict:
         for b in betas:
             items.append((1, m, b, data_dir, plans))
             keys.append(f"{m}@{beta_key(b)}")
-    out = {w: timed_runs(w, food_truck_item, items, keys, repeats=1, kwargs={"n_boot": 0}) for w in (1, 2)}
-    return {**out, "items": len(items)}
+    out = rounds(repeats, (1, 2), lambda w: timed_runs(w, food_truck_item, items, keys, repeats=1,
+                                                       kwargs={"n_boot": 0}))
+    return {**out, "items": len(items), "models": chosen}
 
 
-def bench_noop(n: int) -> dict:
+def bench_noop(n: int, repeats: int) -> dict:
     keys = [f"noop-{i}" for i in range(n)]
-    return {chunk: timed_runs(2, noop, list(range(n)), keys, repeats=2, chunk=chunk) for chunk in (1, 50)}
+    return {chunk: timed_runs(2, noop, list(range(n)), keys, repeats=repeats, chunk=chunk)
+            for chunk in (1, 50)}
 
 
 def main():
@@ -126,39 +153,54 @@ def main():
     parser.add_argument("--sweep-models", default="all", help="models of the beta sweep (default all)")
     parser.add_argument("--noop", type=int, default=2000)
     parser.add_argument("--skip-sweep", action="store_true")
+    parser.add_argument("--repeats", type=int, default=3,
+                        help="rounds of every configuration (each a fresh cluster; at least 3)")
     parser.add_argument("--timing", choices=("free", "fixed", "none"), default="free",
                         help="the reaches' model: batch reach's default timed model (free), its lesion, or "
                              "none (the scene's fixed plans, as before issue 14)")
     args = parser.parse_args()
+    if args.repeats < 3:
+        parser.error("--repeats must be at least 3")
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     from ppl_ige.threads import torch_threads
 
+    print(f"{datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d %H:%M} UTC, load average "
+          f"{' '.join(f'{x:.1f}' for x in os.getloadavg())}, {args.repeats} rounds")
     with torch_threads(1):
-        reach = bench_reaches(args.reaches, None if args.timing == "none" else args.timing)
-        sweep = None if args.skip_sweep else bench_sweep(args.sweep_models)
-        noop_runs = bench_noop(args.noop)
+        reach = bench_reaches(args.reaches, None if args.timing == "none" else args.timing, args.repeats)
+        sweep = None if args.skip_sweep else bench_sweep(args.sweep_models, args.repeats)
+        noop_runs = bench_noop(args.noop, args.repeats)
+    report(args, reach, sweep, noop_runs)
+    print(f"load average after: {' '.join(f'{x:.1f}' for x in os.getloadavg())}")
+
+
+def report(args, reach, sweep, noop_runs) -> None:
+    """Print medians (min-max) over the rounds, and the speed-ups paired by round."""
     n = args.reaches
     print(f"(a) {n} reaches: plans {reach['plan_s']:.2f} s; one recording {1e3 * reach['item_s']:.1f} ms "
-          "(plans and EKF ready, this process)")
+          "(plans and EKF ready, this process); median (min-max) over the rounds:")
     for w in (0, 1, 2):
         r = reach[w]
-        print(f"    workers {w}: cluster start {r['start']:.2f} s; run 1 {r['runs'][0]:.2f} s, "
-              f"run 2 {r['runs'][1]:.2f} s")
-    print(f"    speed-up 2/1 workers: run 1 {reach[1]['runs'][0] / reach[2]['runs'][0]:.2f}x, "
-          f"run 2 {reach[1]['runs'][1] / reach[2]['runs'][1]:.2f}x, with the cluster's start "
-          f"{(reach[1]['start'] + reach[1]['runs'][0]) / (reach[2]['start'] + reach[2]['runs'][0]):.2f}x")
+        print(f"    workers {w}: cluster start {spread([x['start'] for x in r])} s; run 1 "
+              f"{spread([x['runs'][0] for x in r])} s, run 2 {spread([x['runs'][1] for x in r])} s")
+    for label, k in (("run 1 (cold)", 0), ("run 2 (warm)", 1)):
+        ratio = [a["runs"][k] / b["runs"][k] for a, b in zip(reach[1], reach[2])]
+        print(f"    speed-up 2/1 workers, {label}, paired by round: {spread(ratio)}")
+    whole = [(a["start"] + a["runs"][0]) / (b["start"] + b["runs"][0]) for a, b in zip(reach[1], reach[2])]
+    print(f"    speed-up 2/1 workers with the cluster's start: {spread(whole)}")
     if sweep:
-        one, two = sweep[1]["runs"][0], sweep[2]["runs"][0]
-        print(f"(b) Experiment 1 sweep, {sweep['items']} items: 1 worker {one:.1f} s, 2 workers {two:.1f} s; "
-              f"speed-up {one / two:.2f}x (cluster start {sweep[1]['start']:.1f} / "
-              f"{sweep[2]['start']:.1f} s)")
-    per_item = {c: min(noop_runs[c]["runs"]) / args.noop for c in noop_runs}
-    print(f"(c) scheduler: {1e3 * per_item[1]:.2f} ms an item one per task, "
-          f"{1e3 * per_item[50]:.3f} ms an item 50 per task (2 workers, items that do nothing)")
+        one, two = [x["runs"][0] for x in sweep[1]], [x["runs"][0] for x in sweep[2]]
+        print(f"(b) Experiment 1 sweep ({', '.join(sweep['models'])}), {sweep['items']} items: 1 worker "
+              f"{spread(one)} s, 2 workers {spread(two)} s; speed-up paired by round "
+              f"{spread([a / b for a, b in zip(one, two)])} (cluster start "
+              f"{spread([x['start'] for x in sweep[1]])} / {spread([x['start'] for x in sweep[2]])} s)")
+    per_item = {c: np.array(noop_runs[c]["runs"]) / args.noop for c in noop_runs}
+    print(f"(c) scheduler, 2 workers, items that do nothing: {spread(1e3 * per_item[1])} ms an item one per "
+          f"task, {spread(1e3 * per_item[50])} ms an item 50 per task ({args.repeats} runs)")
     cores, recordings = 800, 100_000
     compute = recordings * reach["item_s"] / cores
     for chunk in (1, 50):
-        overhead = recordings * per_item[chunk]
+        overhead = recordings * float(np.median(per_item[chunk]))
         print(f"(d) 100,000 recordings on 100 x 8 cores, chunk {chunk}: {compute:.1f} s of items a core "
               f"(at {1e3 * reach['item_s']:.1f} ms each), scheduler {overhead:.1f} s; "
               f"wall about {max(compute, overhead) + reach['plan_s']:.1f} s")
