@@ -107,7 +107,8 @@ def test_bad_input(case, shared, tmp_path):
     result = harness.run(argv, files=inputs, stdin=stdin, hard_factor=1.2)
     why = result.describe()
     assert result.traceback is None, f"an exception escaped main():\n{result.traceback}\n{why}"
-    assert result.seconds <= result.bound, f"ran {result.seconds:.1f} s, over its bound\n{why}"
+    cpu = result.cpu_seconds  # the bound is on CPU time: wall time on a loaded machine is 2-3x it
+    assert cpu <= result.bound, f"worked {cpu:.1f} s of CPU, over its bound\n{why}"
     kind, text = case.expect
     if kind == "error":
         assert result.status == 2, f"expected exit 2\n{why}"

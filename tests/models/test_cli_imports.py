@@ -108,3 +108,23 @@ def test_no_circle_runs_through_a_command_module():
 def test_the_graph_sees_a_circle():
     """The check itself: a made-up circle is found."""
     assert _cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
+
+
+def test_the_moved_names_still_read_from_cli_with_a_warning():
+    """``ppl_ige.models.cli.<name>`` of a moved name is the leaf module's object, after a
+    ``DeprecationWarning`` naming the new place (docs/changelog.md)."""
+    import warnings
+
+    import ppl_ige.models.cli as cli
+    from ppl_ige.models.common import cli_support
+
+    for name in ("CliError", "add_command", "output_file", "print_json", "save_figure", "seed",
+                 "Interrupted"):
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            value = getattr(cli, name)
+        assert value is getattr(cli_support, name)
+        said = [str(w.message) for w in caught if issubclass(w.category, DeprecationWarning)]
+        new = f"ppl_ige.models.common.cli_support.{name}"
+        assert said == [f"ppl_ige.models.cli.{name} is deprecated: use {new}"]
+    assert not hasattr(cli_support, "finite_at_least") and not hasattr(cli, "finite_at_least")
