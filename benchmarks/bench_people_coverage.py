@@ -46,7 +46,7 @@ from ppl_ige.models.btom.people.against import (
     scenario_weights,
     weighted_pearson,
 )
-from ppl_ige.models.btom.people.simulation import noise_levels, synthetic_people, true_correlation
+from ppl_ige.models.btom.people.synthetic import noise_levels, synthetic_people, true_correlation
 
 METHODS = ("basic", "BC", "BCa", "studentized-z")
 LEVEL = 0.95
