@@ -41,8 +41,7 @@ from ppl_ige.distributions import MotionNoise, Sensor
 from ppl_ige.goals import DiscreteGoals
 from ppl_ige.models.common.scene_files import JsonScene
 from ppl_ige.physics.point_hand import PointHandDescription, build_point_hand
-from ppl_ige.planning.tasks import ReachTask
-from ppl_ige.planning.tasks.via import ViaOffsetReachTask
+from ppl_ige.planning.tasks import ReachTask, ViaOffsetReachTask
 
 from .person_schema import PERSON_SCENE_SCHEMA
 

@@ -3,5 +3,6 @@
 from .park import ParkingCosts, ParkTask
 from .quadratic import QuadraticTask
 from .reach import ReachTask
+from .via import ViaOffsetReachTask
 
-__all__ = ["ReachTask", "ParkTask", "ParkingCosts", "QuadraticTask"]
+__all__ = ["ReachTask", "ViaOffsetReachTask", "ParkTask", "ParkingCosts", "QuadraticTask"]
