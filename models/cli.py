@@ -35,6 +35,7 @@ import sys
 import warnings
 
 from ppl_ige.command_start import AS_COMMAND as _AS_COMMAND  # its SIGINT handler ran first (ppl_ige/__init__)
+from ppl_ige.deprecation import renamed_exports
 from ppl_ige.validation.errors import InputFileError, LimitError
 
 from .common import cli_support as _support
@@ -51,12 +52,7 @@ _MOVED = frozenset({
 ``DeprecationWarning`` naming the new place, for one release (docs/changelog.md)."""
 
 
-def __getattr__(name):
-    if name in _MOVED:
-        new = f"ppl_ige.models.common.cli_support.{name}"
-        warnings.warn(f"ppl_ige.models.cli.{name} is deprecated: use {new}", DeprecationWarning, stacklevel=2)
-        return getattr(_support, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+__getattr__ = renamed_exports(__name__, {name: f"{_support.__name__}.{name}" for name in _MOVED}, globals())
 
 
 def build_parser() -> argparse.ArgumentParser:

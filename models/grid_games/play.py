@@ -30,7 +30,7 @@ from .constants import BETA, LEVEL_K, NORM_WEIGHT, PRIOR_COOPERATIVE
 from .intention import lesioned_prior
 from .maps import make_game
 from .policies import W_GRID, PolicyTables, nearest_weight, weight_posterior_mean
-from .repeated import FilterResult, Reciprocity, RoundPolicies, next_round_prior, round_posteriors
+from .repeated import MatchPosteriors, Reciprocity, RoundPolicies, next_round_prior, round_posteriors
 
 __all__ = ["Round", "Match", "play_match", "play_round", "observe_match"]
 
@@ -254,7 +254,7 @@ def observe_match(tables: PolicyTables, rounds, *, lesion: str | None = None,
     :param tables: the game's :class:`PolicyTables` (its beta and k are the model's).
     :param rounds: R pairs ``(states (T,), moves (T, 2))``.
     :param lesion, prior, norm_weight, bargain, rule: as for :func:`play_match`.
-    :returns: ``(result, ws)``: the :class:`~.repeated.FilterResult` (``traces[r][t, j]`` is
+    :returns: ``(result, ws)``: the :class:`~.repeated.MatchPosteriors` (``traces[r][t, j]`` is
         P(player j cooperates in round r | everything up to move t)) and the (R,) weights.
     """
     rule = Reciprocity() if rule is None else rule
@@ -271,5 +271,5 @@ def observe_match(tables: PolicyTables, rounds, *, lesion: str | None = None,
         end = traces[-1][-1]
         learning.record(states, moves, float(end.prod()))
         current = next_round_prior(rule, start, end)
-    result = FilterResult(priors=np.array(priors), traces=traces, ends=np.array([t[-1] for t in traces]))
+    result = MatchPosteriors(priors=np.array(priors), traces=traces, ends=np.array([t[-1] for t in traces]))
     return result, np.array(ws)

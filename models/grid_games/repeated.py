@@ -35,10 +35,12 @@ import pyro
 import pyro.distributions as dist
 import torch
 
+from ppl_ige.deprecation import renamed_exports
+
 from .constants import INERTIA, LAPSE, RECIPROCITY_RULE
 
 __all__ = ["Reciprocity", "RoundPolicies", "filter_match", "round_posteriors", "next_round_prior",
-           "repeated_play_model", "FilterResult"]
+           "repeated_play_model", "MatchPosteriors"]
 
 
 @dataclass(frozen=True)
@@ -90,8 +92,9 @@ class RoundPolicies:
 
 
 @dataclass
-class FilterResult:
-    """The filter over a match.
+class MatchPosteriors:
+    """The filter over a match: each player's intention posteriors, round by round
+    (``FilterResult`` before issue 29, a name the food trucks' filter shares; the old name warns).
 
     :param priors: (R, 2) P(I_j^r = 1 | D_{1..r-1}) for player j = blue, yellow.
     :param traces: R arrays (T_r, 2): P(I_j^r = 1 | D_{1..r-1}, moves 0..t of round r).
@@ -150,14 +153,14 @@ def next_round_prior(rule: Reciprocity, start, end) -> np.ndarray:
     return np.where(np.isin(start, (0.0, 1.0)), start, rule.next_cooperative(end, end[::-1]))
 
 
-def filter_match(rounds, policies, rule: Reciprocity, prior=0.5) -> FilterResult:
+def filter_match(rounds, policies, rule: Reciprocity, prior=0.5) -> MatchPosteriors:
     """The players' (and any observer's) beliefs over a match: the exact filter of the model.
 
     :param rounds: R pairs ``(states (T,), moves (T, 2))``.
     :param policies: R :class:`RoundPolicies` (or one for every round).
     :param rule: the :class:`Reciprocity` of the chain.
     :param prior: P(I_j^1 = 1), a number or (2,); 1 or 0 fixes every round's intention (a lesion).
-    :returns: the :class:`FilterResult`.
+    :returns: the :class:`MatchPosteriors`.
     """
     rounds = list(rounds)
     if isinstance(policies, RoundPolicies):
@@ -171,7 +174,7 @@ def filter_match(rounds, policies, rule: Reciprocity, prior=0.5) -> FilterResult
         priors.append(current)
         traces.append(round_posteriors(current, pol, states, moves))
         current = next_round_prior(rule, start, traces[-1][-1])
-    return FilterResult(priors=np.array(priors), traces=traces, ends=np.array([t[-1] for t in traces]))
+    return MatchPosteriors(priors=np.array(priors), traces=traces, ends=np.array([t[-1] for t in traces]))
 
 
 def repeated_play_model(rounds, policies, rule: Reciprocity, beliefs, prior=0.5):
@@ -210,3 +213,6 @@ def repeated_play_model(rounds, policies, rule: Reciprocity, beliefs, prior=0.5)
                 move = dist.Categorical(probs=table[j][intent[j].long(), int(s)])
                 pyro.sample(f"move_{r}_{t}_{j}", move, obs=torch.tensor(int(pair[j])))
     return intent
+
+
+__getattr__ = renamed_exports(__name__, {"FilterResult": "MatchPosteriors"}, globals())  # one release

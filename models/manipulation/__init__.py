@@ -18,7 +18,7 @@ _ADROIT = (
     "PEN_TURNS", "PEN_TWIRLS", "ADROIT_SKILLS", "LEARNER_OPTIONS", "pen_task", "pen_twirl_task",
     "pen_candidates", "adroit_goal_tasks",
 )
-_READING = ("Demonstration", "ilqg_demonstrations", "GoalReading", "goal_reading")
+_READING = ("SkillDemonstration", "ilqg_demonstrations", "GoalReading", "goal_reading")
 _ENGINE = {
     "AdroitBody": "ppl_ige.physics.adroit",
     "build_adroit": "ppl_ige.physics.adroit",
@@ -40,6 +40,6 @@ __getattr__, __dir__ = lazy_exports(
         **{name: ".adroit_pen" for name in _ADROIT},
         **{name: ".goal_reading" for name in _READING},
         **_ENGINE,
-        "HandScene": "ppl_ige.physics.hand",  # deprecated: HandDescription (it warns)
     },
+    renamed={"HandScene": "HandDescription", "Demonstration": "SkillDemonstration"},   # for one release
 )

@@ -244,7 +244,7 @@ def _learn_and_read(args, body, tasks, true, planner):
     import ppl_ige as ige
     from ppl_ige.planning.ilqg import ILQG
 
-    from .goal_reading import Demonstration, goal_reading, ilqg_demonstrations
+    from .goal_reading import SkillDemonstration, goal_reading, ilqg_demonstrations
     from .model import DEFAULT_MOTION_NOISE
 
     timing = {}
@@ -265,7 +265,7 @@ def _learn_and_read(args, body, tasks, true, planner):
             t0 = time.perf_counter()
             # the demonstrator: iLQG's plan from the rest targets (cached above), its own gains, servo noise
             shown_demo = ilqg_demonstrations(body, [tasks[true]], 1, seed=args.seed + 1, planner=ilqg)[0]
-            demo = Demonstration(true, shown_demo.states, shown_demo.seed)
+            demo = SkillDemonstration(true, shown_demo.states, shown_demo.seed)
         reading = goal_reading(
             body,
             tasks,

@@ -22,17 +22,20 @@ import numpy as np
 import torch
 
 import ppl_ige as ige
+from ppl_ige.deprecation import renamed_exports
 from ppl_ige.distributions import MotionNoise, Sensor
 from ppl_ige.goals import settling_frame
 
 from .model import DEFAULT_MOTION_NOISE, infer_goal
 
-__all__ = ["Demonstration", "ilqg_demonstrations", "learned_motion_noise", "GoalReading", "goal_reading"]
+__all__ = ["SkillDemonstration", "ilqg_demonstrations", "learned_motion_noise", "GoalReading", "goal_reading"]
 
 
 @dataclass
-class Demonstration:
-    """One demonstration: the goal shown and the true motion.
+class SkillDemonstration:
+    """One demonstration of a candidate skill on the hand: the goal shown and the true motion
+    (``Demonstration`` before issue 29, a name the reaching family's person recordings share; the
+    old name warns).
 
     :param goal: index of the demonstrated candidate.
     :param states: (T+1, nx) the demonstrator's states on the real physics.
@@ -58,7 +61,7 @@ def ilqg_demonstrations(body, tasks, per_goal: int, control_std: float = 0.02, s
     :param seed: base seed; demonstration j of goal k uses ``seed + k * per_goal + j``.
     :param planner: the demonstrator's iLQG, default ``ILQG(derivative_skip=1)`` (derivatives at
         every step: contacts change within a few steps).
-    :returns: a list of :class:`Demonstration`, goal-major.
+    :returns: a list of :class:`SkillDemonstration`, goal-major.
     """
     if int(per_goal) != per_goal or per_goal < 1:
         raise ValueError(f"ilqg_demonstrations: per_goal must be an integer >= 1, got {per_goal}")
@@ -82,7 +85,7 @@ def ilqg_demonstrations(body, tasks, per_goal: int, control_std: float = 0.02, s
             np.tile(plan.states, (n, 1, 1)),
             noise,
         )
-        demos += [Demonstration(k, X[j], s) for j, s in enumerate(seeds)]
+        demos += [SkillDemonstration(k, X[j], s) for j, s in enumerate(seeds)]
     return demos
 
 
@@ -153,7 +156,7 @@ def goal_reading(
     :param tasks: the K candidate tasks (the observer learns each with ``planner``; run it under
         ``ige.handlers.cache()`` to learn them once for all levels).
     :param planner: the observer's planner (its skills).
-    :param demonstrations: :class:`Demonstration`\\ s (their true states are observed with noise).
+    :param demonstrations: :class:`SkillDemonstration`\\ s (their true states are observed with noise).
     :param noise_levels: sensor noise stds (metres).
     :param sites: the tracked sites the observer sees (default all of ``body.tracked_sites``).
     :param motion_noise: the motion noise the observer's filter assumes, or ``"learned"``: the
@@ -190,3 +193,6 @@ def goal_reading(
             )
         )
     return out
+
+
+__getattr__ = renamed_exports(__name__, {"Demonstration": "SkillDemonstration"}, globals())  # one release

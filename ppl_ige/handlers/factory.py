@@ -4,21 +4,15 @@ Every handler of :mod:`ppl_ige.handlers` is ``handler(fn=None, **options)``: giv
 ``fn`` it returns the model run under a new Messenger (``cache(model, store=memo)``); without
 one it returns the Messenger, a context manager (``with replace(type="plan", implementation=f):``).
 The options are the Messenger's own arguments. A handler whose call order changed also takes
-its old order for one release, with a ``DeprecationWarning`` that names the new form.
+its old order for one release, with a ``DeprecationWarning`` that names the new form
+(:func:`ppl_ige.deprecation.warn`).
 """
 
 from __future__ import annotations
 
 import functools
-import warnings
 
-__all__ = ["make_handler", "deprecated_call"]
-
-
-def deprecated_call(handler: str, new_form: str) -> None:
-    """Warn that an old call order of ``handler`` was used; ``new_form`` is what to write instead."""
-    warnings.warn(f"{handler}: this call order is deprecated; write {new_form}", DeprecationWarning,
-                  stacklevel=4)
+__all__ = ["make_handler"]
 
 
 def make_handler(messenger_cls, legacy=None):
@@ -26,7 +20,7 @@ def make_handler(messenger_cls, legacy=None):
 
     :param messenger_cls: the ``pyro.poutine.messenger.Messenger`` subclass.
     :param legacy: None, or ``legacy(fn, args, kwargs) -> (fn, kwargs) | None``: recognizes an old
-        call order (and warns, :func:`deprecated_call`), returning the model and the
+        call order (and warns, :func:`ppl_ige.deprecation.warn`), returning the model and the
         Messenger's keyword arguments; None where the call is in the new form.
     :returns: the decorator; the handler keeps the stub's name, signature and docstring.
     """

@@ -4,8 +4,9 @@ from __future__ import annotations
 
 from pyro.poutine.messenger import Messenger
 
+from ..deprecation import warn
 from ..primitive_table import PRIMITIVE_TYPES, check_types
-from .factory import deprecated_call, make_handler
+from .factory import make_handler
 
 
 class RecordMessenger(Messenger):
@@ -45,8 +46,9 @@ def _old_order(fn, args, kwargs):
         types, model = kwargs.pop("types", PRIMITIVE_TYPES), kwargs.pop("model")
     else:
         return None
-    deprecated_call("record", "record(model, types=...) (the model first, as Pyro's handlers take it; "
-                              "without a model: record(types=...))")
+    # stacklevel 3: this function, the handler, the user's line
+    warn("record(types, model)", "record(model, types=...)", stacklevel=3,
+         why="the model first, as Pyro's handlers take it; without a model: record(types=...)")
     return model, dict(types=types, **kwargs)
 
 

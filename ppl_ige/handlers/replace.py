@@ -4,8 +4,9 @@ from __future__ import annotations
 
 from pyro.poutine.messenger import Messenger
 
+from ..deprecation import renamed, warn
 from ..primitive_table import check_types
-from .factory import deprecated_call, make_handler
+from .factory import make_handler
 
 
 class ReplaceMessenger(Messenger):
@@ -36,10 +37,8 @@ class ReplaceMessenger(Messenger):
             raise TypeError(f"replace: the replacement for {type!r} must be callable, got {implementation!r}")
         self.implementation = implementation
 
-    @property
-    def fn(self):
-        """Deprecated name of :attr:`implementation`."""
-        return self.implementation
+    fn = renamed("implementation")
+    """Deprecated name of :attr:`implementation` (it warns)."""
 
     def _process_message(self, msg):
         if msg["type"] == self.type and not msg["done"]:
@@ -58,8 +57,10 @@ def _old_order(fn, args, kwargs):
         type_, implementation, model = kwargs.pop("type", None), fn, kwargs.pop("model", None)
     else:
         return None
-    deprecated_call("replace", "replace(model, type=..., implementation=...) (the model first, as Pyro's "
-                              "handlers take it; without a model: replace(type=..., implementation=...))")
+    # stacklevel 3: this function, the handler, the user's line
+    warn("replace(type, fn, model)", "replace(model, type=..., implementation=...)", stacklevel=3,
+         why="the model first, as Pyro's handlers take it; without a model: "
+             "replace(type=..., implementation=...)")
     return model, dict(type=type_, implementation=implementation, **kwargs)
 
 

@@ -6,6 +6,7 @@ and returns a :class:`Body` (a subclass where the body needs more: :class:`Manip
 :class:`AdroitBody`).
 """
 
+from ..deprecation import renamed_exports
 from .adroit import AdroitBody, build_adroit
 from .arm import ArmDescription, build_arm, default_targets
 from .car import CarDescription, build_car
@@ -28,9 +29,4 @@ __all__ = [
 ]
 
 
-def __getattr__(name):
-    if name == "HandScene":
-        from .hand import __getattr__ as hand_getattr
-
-        return hand_getattr(name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+__getattr__ = renamed_exports(__name__, {"HandScene": "HandDescription"}, globals())

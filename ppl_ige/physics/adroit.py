@@ -20,12 +20,12 @@ gymnasium-robotics').
 from __future__ import annotations
 
 import importlib.util
-import warnings
 from pathlib import Path
 
 import mujoco
 import numpy as np
 
+from ..deprecation import warn
 from .world import Body
 
 __all__ = ["ADROIT_SCENES", "adroit_mjcf", "build_adroit", "AdroitBody", "FINGERTIP_SITES", "adroit_body"]
@@ -127,8 +127,7 @@ class AdroitBody(Body):
 
     def __init__(self, *args, **kwargs):
         if not (args and isinstance(args[0], mujoco.MjModel)):
-            warnings.warn("AdroitBody(scene, ...) is deprecated: use "
-                          "ppl_ige.physics.build_adroit(scene, ...)", DeprecationWarning, stacklevel=2)
+            warn("AdroitBody(scene, ...)", "ppl_ige.physics.build_adroit(scene, ...)")
             args, kwargs = _settled_scene(*args, **kwargs)
         self._setup(*args, **kwargs)
 
@@ -162,6 +161,5 @@ class AdroitBody(Body):
 
 def adroit_body(scene: str = "pen", **options) -> AdroitBody:
     """Deprecated: :func:`build_adroit`."""
-    warnings.warn("ppl_ige.physics.adroit.adroit_body is deprecated: use ppl_ige.physics.build_adroit",
-                  DeprecationWarning, stacklevel=2)
+    warn("ppl_ige.physics.adroit.adroit_body", "ppl_ige.physics.build_adroit")
     return build_adroit(scene, **options)

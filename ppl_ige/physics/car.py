@@ -30,12 +30,12 @@ of the front bumper).
 
 from __future__ import annotations
 
-import warnings
 from dataclasses import asdict, dataclass, fields
 
 import mujoco
 import numpy as np
 
+from ..deprecation import warn
 from ..descriptions import check_known_keys
 from .world import Body
 
@@ -192,6 +192,5 @@ def build_car(
 def car_body(car: CarDescription = CarDescription(), start=None, horizon: int = 79, planner=None,
              name: str = "car") -> Body:
     """Deprecated: :func:`build_car` (the same arguments, ``start`` on keyword)."""
-    warnings.warn("ppl_ige.physics.car.car_body is deprecated: use ppl_ige.physics.build_car",
-                  DeprecationWarning, stacklevel=2)
+    warn("ppl_ige.physics.car.car_body", "ppl_ige.physics.build_car")
     return build_car(car, start=start, horizon=horizon, planner=planner, name=name)

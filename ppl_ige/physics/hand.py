@@ -22,12 +22,12 @@ manipulation model (its skills' tasks, sensor and observer) is ``ppl_ige.models.
 from __future__ import annotations
 
 import dataclasses
-import warnings
 from dataclasses import dataclass
 
 import mujoco
 import numpy as np
 
+from ..deprecation import renamed_exports, warn
 from .world import Body
 
 __all__ = ["HandDescription", "build_hand", "hand_model", "ManipulationBody"]
@@ -270,9 +270,8 @@ class ManipulationBody(Body):
 
     def __init__(self, *args, **kwargs):
         if not (args and isinstance(args[0], mujoco.MjModel)):
-            warnings.warn("ManipulationBody(scene, horizon=...) is deprecated: use "
-                          "ppl_ige.physics.build_hand(HandDescription(...), horizon=...)",
-                          DeprecationWarning, stacklevel=2)
+            warn("ManipulationBody(scene, horizon=...)",
+                 "ppl_ige.physics.build_hand(HandDescription(...), horizon=...)")
             args, kwargs = _old_arguments(*args, **kwargs)
         self._setup(*args, **kwargs)
 
@@ -334,9 +333,4 @@ def _old_arguments(scene=None, horizon: int = 60, settle_steps: int = 100, plann
     return (model, description, start), {"horizon": horizon, "planner": planner}
 
 
-def __getattr__(name):
-    if name == "HandScene":
-        warnings.warn("ppl_ige.physics.hand.HandScene is deprecated: use ppl_ige.physics.HandDescription",
-                      DeprecationWarning, stacklevel=2)
-        return HandDescription
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+__getattr__ = renamed_exports(__name__, {"HandScene": "HandDescription"}, globals())

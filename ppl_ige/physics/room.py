@@ -9,11 +9,11 @@ starts at rest at the near wall's centre; the far wall at ``y = 2.05`` m has two
 from __future__ import annotations
 
 import math
-import warnings
 from dataclasses import asdict, dataclass, fields
 
 import mujoco
 
+from ..deprecation import warn
 from ..descriptions import check_known_keys
 from .world import Body
 
@@ -74,6 +74,6 @@ def build_room(description: RoomDescription | None = None, *, horizon: int = 40,
 
 def room_body(horizon: int = 40, dt: float = 0.05, damping: float = 2.0) -> Body:
     """Deprecated: ``build_room(RoomDescription(dt, damping), horizon=horizon)``."""
-    warnings.warn("ppl_ige.physics.room.room_body is deprecated: use ppl_ige.physics.build_room",
-                  DeprecationWarning, stacklevel=2)
+    warn("ppl_ige.physics.room.room_body",
+         "ppl_ige.physics.build_room(RoomDescription(dt, damping), horizon=...)")
     return build_room(RoomDescription(dt=dt, damping=damping), horizon=horizon)

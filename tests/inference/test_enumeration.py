@@ -104,7 +104,7 @@ def test_plated_observations_are_contracted():
 def test_the_old_name_warns_and_names_the_new_one():
     import ppl_ige.inference as inference
 
-    new = r"ppl_ige\.inference\.enumerate is now ppl_ige\.inference\.enumerate_posterior"
+    new = r"ppl_ige\.inference\.enumerate is deprecated: use ppl_ige\.inference\.enumerate_posterior"
     with pytest.warns(DeprecationWarning, match=new):
         old = inference.enumerate
     assert old is enumerate_posterior

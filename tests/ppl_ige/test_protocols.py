@@ -141,18 +141,39 @@ def test_the_engine_checks_the_protocols_where_a_users_object_enters(room):
         ige.act("agent", 0, 0, 0)
 
 
-def test_no_two_public_classes_of_the_engine_share_a_name():
+def _shared_class_names(packages) -> dict:
+    """Public class name -> the modules defining it, for names defined in more than one module of
+    ``packages`` (and their subpackages). Deprecated aliases (a module ``__getattr__``'s old names)
+    are not in a module's namespace, so they are not counted."""
     import importlib
     import pkgutil
 
     seen = {}
-    for info in pkgutil.walk_packages(ige.__path__, "ppl_ige."):
-        module = importlib.import_module(info.name)
-        for name, obj in vars(module).items():
-            if inspect.isclass(obj) and not name.startswith("_") and obj.__module__ == info.name:
-                seen.setdefault(name, []).append(info.name)
-    shared = {n: m for n, m in seen.items() if len(m) > 1}
+    for package in packages:
+        names = [package] + [i.name for i in pkgutil.walk_packages(importlib.import_module(package).__path__,
+                                                                   f"{package}.")]
+        for module_name in names:
+            module = importlib.import_module(module_name)
+            for name, obj in vars(module).items():
+                if inspect.isclass(obj) and not name.startswith("_") and obj.__module__ == module_name:
+                    seen.setdefault(name, []).append(module_name)
+    return {n: m for n, m in seen.items() if len(m) > 1}
+
+
+def test_no_two_public_classes_of_the_engine_or_the_models_share_a_name():
+    """The engine (ppl_ige, ppl_ige.inference) and every model family (ppl_ige.models) together:
+    one public class per name (issue 29: ``Demonstration`` and ``FilterResult`` were two each)."""
+    shared = _shared_class_names(["ppl_ige", "ppl_ige.inference", "ppl_ige.models"])
     assert not shared, shared
+
+
+def test_the_name_check_sees_a_shared_name(tmp_path, monkeypatch):
+    for sub in ("a", "b"):
+        (tmp_path / "twins" / sub).mkdir(parents=True)
+        (tmp_path / "twins" / sub / "__init__.py").write_text("class Twin:\n    pass\n")
+    (tmp_path / "twins" / "__init__.py").write_text("")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    assert _shared_class_names(["twins"]) == {"Twin": ["twins.a", "twins.b"]}
 
 
 def test_the_old_protocol_names_warn_and_name_the_new_ones():
