@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 import torch
@@ -22,8 +21,7 @@ from ppl_ige.distributions.filtered import filtered_states
 from ppl_ige.goals import DiscreteGoals, enumerated_posterior
 from ppl_ige.planning.tasks import ReachTask
 
-if TYPE_CHECKING:
-    from .model import CoordinationScene
+from .scene import CoordinationScene
 
 __all__ = ["OtherArm", "infer_other", "plan_other", "estimate_other", "observe_other"]
 
@@ -110,7 +108,7 @@ def infer_other(scene, arm: int, start, horizon: int, prior, observed,
 
 def plan_other(scene, arm: int, start, horizon: int):
     """The observer's plans of the other arm to both objects from its *estimated* state
-    (:meth:`ppl_ige.models.coordination.model.CoordinationScene.plan_both`; the same plans
+    (:meth:`ppl_ige.models.coordination.scene.CoordinationScene.plan_both`; the same plans
     ``OtherArm`` makes, so a cache shares them).
 
     :param start: (nx,) the estimate.

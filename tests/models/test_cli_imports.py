@@ -13,17 +13,25 @@ from __future__ import annotations
 import ast
 from pathlib import Path
 
-MODELS = Path(__file__).resolve().parents[2] / "models"
+ROOT = Path(__file__).resolve().parents[2]
+MODELS = ROOT / "models"
+PACKAGES = {"ppl_ige": ROOT / "ppl_ige", "ppl_ige.models": MODELS, "ppl_ige.inference": ROOT / "inference"}
+"""The installed packages and their folders (pyproject.toml's package-dir)."""
 
 
-def _module(path: Path) -> str:
-    parts = list(path.relative_to(MODELS).with_suffix("").parts)
-    return ".".join(["ppl_ige", "models", *(parts[:-1] if parts[-1] == "__init__" else parts)])
+def _module(path: Path, root: Path = MODELS, package: str = "ppl_ige.models") -> str:
+    parts = list(path.relative_to(root).with_suffix("").parts)
+    return ".".join([package, *(parts[:-1] if parts[-1] == "__init__" else parts)])
 
 
-def import_graph() -> dict[str, set[str]]:
-    """Every module of models/ -> the modules of models/ it imports (at the top or in a function)."""
-    paths = {_module(p): p for p in MODELS.rglob("*.py")}
+def import_graph(packages=None) -> dict[str, set[str]]:
+    """Every module of ``packages`` (package -> folder; default models/ alone) -> the modules of
+    those packages it imports (at the top or in a function)."""
+    packages = {"ppl_ige.models": MODELS} if packages is None else packages
+    paths = {}
+    for package, root in packages.items():
+        paths.update({_module(p, root, package): p for p in root.rglob("*.py")
+                      if package != "ppl_ige" or MODELS not in p.parents})
     graph = {}
     for name, path in paths.items():
         package = name if path.name == "__init__.py" else name.rpartition(".")[0]
@@ -105,6 +113,17 @@ def test_no_circle_runs_through_a_command_module():
     assert circles == [], circles
 
 
+KNOWN_CIRCLES: list[list[str]] = []
+"""Circles allowed for now, each with its reason (none)."""
+
+
+def test_no_module_of_the_engine_or_the_models_is_in_an_import_circle():
+    """Every module of ppl_ige/, inference/ and models/ (issue 29: not only the command modules;
+    coordination's model <-> observer was one, through a type hint: the scene is now below both)."""
+    circles = [c for c in _cycles(import_graph(PACKAGES)) if c not in KNOWN_CIRCLES]
+    assert circles == [], circles
+
+
 def test_the_graph_sees_a_circle():
     """The check itself: a made-up circle is found."""
     assert _cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
@@ -126,5 +145,6 @@ def test_the_moved_names_still_read_from_cli_with_a_warning():
         assert value is getattr(cli_support, name)
         said = [str(w.message) for w in caught if issubclass(w.category, DeprecationWarning)]
         new = f"ppl_ige.models.common.cli_support.{name}"
-        assert said == [f"ppl_ige.models.cli.{name} is deprecated: use {new}"]
+        assert said == [f"ppl_ige.models.cli.{name} is deprecated: use {new}; the old name goes in the next "
+                        "release"]
     assert not hasattr(cli_support, "finite_at_least") and not hasattr(cli, "finite_at_least")
