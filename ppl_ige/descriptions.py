@@ -2,14 +2,17 @@
 
 A body, a task's weights or a scene is a dataclass that reads and writes plain dicts (JSON);
 :func:`check_known_keys` rejects a dict with a key the dataclass does not have, naming it and
-the keys that are known, so a misspelt key is an error rather than silently ignored.
+the keys that are known, so a misspelt key is an error rather than silently ignored;
+:func:`check_positive_fields` is the check of a description whose every field is a physical
+quantity (a mass, a length, a time step) that must be a finite number above zero.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import math
 
-__all__ = ["check_known_keys"]
+__all__ = ["check_known_keys", "check_positive_fields"]
 
 
 def check_known_keys(cls, d, what: str) -> None:
@@ -25,3 +28,17 @@ def check_known_keys(cls, d, what: str) -> None:
     unknown = sorted(set(d) - known)
     if unknown:
         raise ValueError(f"{what}: unknown keys {unknown}; known keys are {sorted(known)}")
+
+
+def check_positive_fields(description, what: str) -> None:
+    """Raise ``ValueError`` unless every field of dataclass instance ``description`` is a finite
+    number > 0 (a bool is not a number here).
+
+    :param description: the dataclass instance (e.g. a :class:`~ppl_ige.physics.CarDescription`).
+    :param what: how the message names it (``"CarDescription"``): ``"<what>.<field> must be a finite
+        number > 0, got <value>"``.
+    """
+    for f in dataclasses.fields(description):
+        v = getattr(description, f.name)
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
+            raise ValueError(f"{what}.{f.name} must be a finite number > 0, got {v!r}")

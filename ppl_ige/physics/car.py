@@ -30,13 +30,13 @@ of the front bumper).
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass
 
 import mujoco
 import numpy as np
 
 from ..deprecation import warn
-from ..descriptions import check_known_keys
+from ..descriptions import check_known_keys, check_positive_fields
 from .world import Body
 
 __all__ = ["CarDescription", "build_car", "car_spec", "car_body", "CAR_CONTROLS", "CAR_SITES"]
@@ -77,10 +77,7 @@ class CarDescription:
     timestep: float = 0.1
 
     def __post_init__(self):
-        for f in fields(self):
-            v = getattr(self, f.name)
-            if not (isinstance(v, (int, float)) and np.isfinite(v) and v > 0):
-                raise ValueError(f"CarDescription.{f.name} must be a positive number, got {v!r}")
+        check_positive_fields(self, "CarDescription")
         if self.wheelbase >= self.length:
             raise ValueError("CarDescription: the wheelbase must be shorter than the car")
 

@@ -29,12 +29,12 @@ MuJoCo model: one body ``hand`` with three slide joints ``x, y, z`` along the wo
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass
 
 import mujoco
 import numpy as np
 
-from ..descriptions import check_known_keys
+from ..descriptions import check_known_keys, check_positive_fields
 from .world import Body
 
 __all__ = ["PointHandDescription", "build_point_hand", "AXES", "MAX_TIMESTEP_S"]
@@ -61,10 +61,7 @@ class PointHandDescription:
     max_force: float = 40.0
 
     def __post_init__(self):
-        for f in fields(self):
-            v = getattr(self, f.name)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
-                raise ValueError(f"hand: {f.name} must be a finite number > 0, got {v!r}")
+        check_positive_fields(self, "PointHandDescription")
         if self.muscle_tau > 1.0:
             raise ValueError(
                 f"hand: muscle_tau is a muscle's time constant in seconds (about 0.01-0.1), "

@@ -8,13 +8,12 @@ starts at rest at the near wall's centre; the far wall at ``y = 2.05`` m has two
 
 from __future__ import annotations
 
-import math
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass
 
 import mujoco
 
 from ..deprecation import warn
-from ..descriptions import check_known_keys
+from ..descriptions import check_known_keys, check_positive_fields
 from .world import Body
 
 __all__ = ["RoomDescription", "build_room", "room_body"]
@@ -32,10 +31,7 @@ class RoomDescription:
     damping: float = 2.0
 
     def __post_init__(self):
-        for f in fields(self):
-            v = getattr(self, f.name)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
-                raise ValueError(f"RoomDescription.{f.name} must be a finite number > 0, got {v!r}")
+        check_positive_fields(self, "RoomDescription")
 
     def to_dict(self) -> dict:
         return asdict(self)

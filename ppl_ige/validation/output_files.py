@@ -25,6 +25,7 @@ import tempfile
 from pathlib import Path
 
 from .errors import InputFileError
+from .text_files import special_kind
 
 __all__ = ["check_output_path", "atomic_output", "write_failure", "name_max"]
 
@@ -35,18 +36,6 @@ def name_max(folder) -> int:
         return int(os.pathconf(str(folder) or ".", "PC_NAME_MAX"))
     except (OSError, ValueError, AttributeError):
         return 255
-
-
-def _kind(mode: int) -> str:
-    if stat.S_ISCHR(mode) or stat.S_ISBLK(mode):
-        return "a device"
-    if stat.S_ISFIFO(mode):
-        return "a named pipe"
-    if stat.S_ISSOCK(mode):
-        return "a socket"
-    if stat.S_ISDIR(mode):
-        return "a folder"
-    return "not a regular file"
 
 
 def check_output_path(path, what: str, *, overwrite: bool = False, sidecars=(),
@@ -75,7 +64,8 @@ def check_output_path(path, what: str, *, overwrite: bool = False, sidecars=(),
         raise InputFileError(f"{where} is a symbolic link: outputs are never written through one; "
                              "name the file itself")
     if info is not None and not stat.S_ISREG(info.st_mode):
-        raise InputFileError(f"{where} is {_kind(info.st_mode)}, not a file to write: name a regular file")
+        raise InputFileError(f"{where} is {special_kind(info.st_mode)}, not a file to write: "
+                             "name a regular file")
     longest = max([len(s.encode()) for s in sidecars] + [0])
     most = name_max(path.parent)
     if len(path.name.encode()) + longest > most:

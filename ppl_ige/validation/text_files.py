@@ -16,14 +16,16 @@ from pathlib import Path
 from .errors import InputFileError
 from .limits import format_bytes
 
-__all__ = ["read_text", "read_capped_bytes", "CHUNK_BYTES"]
+__all__ = ["read_text", "read_capped_bytes", "special_kind", "CHUNK_BYTES"]
 
 CHUNK_BYTES = 1 << 20
 """Bytes read at a time (1 MiB)."""
 
 
-def _special(mode: int) -> str | None:
-    """What a file of ``mode`` is when it is not a regular file, else None."""
+def special_kind(mode: int) -> str | None:
+    """What a file of ``mode`` (``os.stat``'s ``st_mode``) is when it is not a regular file ("a
+    folder", "a device", "a named pipe", "a socket", "not a regular file"), else None; the words
+    of every input's and output's refusal."""
     if stat.S_ISREG(mode):
         return None
     if stat.S_ISDIR(mode):
@@ -55,7 +57,7 @@ def read_capped_bytes(path: Path, where: str, max_bytes: int, kind: str, *, stre
         ``OSError`` (the file and the reason named).
     """
     info = os.stat(path)  # follows a symlink; never blocks, unlike opening a pipe
-    kind_of = _special(info.st_mode)
+    kind_of = special_kind(info.st_mode)
     if kind_of == "a folder":
         raise IsADirectoryError(str(path))
     if kind_of is not None and not (stream and (stat.S_ISFIFO(info.st_mode) or stat.S_ISCHR(info.st_mode))):
@@ -65,8 +67,8 @@ def read_capped_bytes(path: Path, where: str, max_bytes: int, kind: str, *, stre
     flags = os.O_RDONLY | getattr(os, "O_CLOEXEC", 0) | (0 if stream else getattr(os, "O_NONBLOCK", 0))
     fd = os.open(path, flags)
     with os.fdopen(fd, "rb", buffering=0) as fh:
-        if not stream and _special(os.fstat(fd).st_mode) is not None:  # swapped since the stat
-            raise InputFileError(f"{where} is {_special(os.fstat(fd).st_mode)}, not a regular file")
+        if not stream and special_kind(os.fstat(fd).st_mode) is not None:  # swapped since the stat
+            raise InputFileError(f"{where} is {special_kind(os.fstat(fd).st_mode)}, not a regular file")
         chunks, total = [], 0
         while True:
             chunk = fh.read(min(CHUNK_BYTES, max_bytes + 1 - total))
