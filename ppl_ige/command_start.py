@@ -7,10 +7,13 @@ command modules' imports run (``ppl_ige.models.cli`` replaces it with Python's o
 ``main`` runs, and reports Ctrl-C there). It imports only the interpreter's built-in modules:
 the C module ``_signal`` (importing ``signal`` itself takes long enough to be interrupted).
 
-What no project code can reach: a ``SIGINT`` before the interpreter has installed its own
-handler ends the process by the signal (nothing printed; a shell reports status 130), and one
-while the interpreter imports :mod:`site` and the installed packages' ``.pth`` hooks (before
-the ``ppl-ige`` script's first line) is reported by Python itself.
+Earlier still, the same handler is installed by ``00-ppl-ige-ctrl-c.pth`` (written by the
+project's ``setup.py`` into site-packages), which Python's :mod:`site` runs before the other
+``.pth`` files, an editable install's path finder among them, and before the ``ppl-ige``
+script's first line. What no project code can reach: a ``SIGINT`` before the interpreter has
+installed its own handler ends the process by the signal (nothing printed; a shell reports
+status 130), and one while :mod:`site` runs before it reaches site-packages is reported by
+Python itself ("Fatal Python error: init_import_site").
 
 Imported by a library user or a test, the module does nothing.
 """

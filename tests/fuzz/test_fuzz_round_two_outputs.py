@@ -245,12 +245,15 @@ def test_ctrl_c_on_a_running_command_is_one_line_and_status_130(tmp_path):
     assert not list(tmp_path.iterdir())
 
 
-START_MARKERS = ("ppl_ige.command_start", "ppl_ige.models.cli", "ppl_ige.models.common.goal_command",
-                 "ppl_ige.models.cli_checks")
-"""Points of ``ppl-ige``'s start-up, in order: the package's first module (the start-up handler in
-place), the command line's module, a family's command module while the parser is built, the
-checks that run just before the command; ``-X importtime`` prints each one's line on stderr the
-moment its import has finished, so the signal lands there however loaded the machine is."""
+START_MARKERS = ("pathlib", "ppl_ige.command_start", "ppl_ige.models.cli",
+                 "ppl_ige.models.common.goal_command", "ppl_ige.models.cli_checks")
+"""Points of ``ppl-ige``'s start-up, in order: ``pathlib`` (with an editable install, imported by
+its path finder while Python's ``site`` module runs the ``.pth`` files, before the ``ppl-ige``
+script's first line: the handler there is setup.py's ``00-ppl-ige-ctrl-c.pth``), the package's
+first module (the start-up handler in place), the command line's module, a family's command
+module while the parser is built, the checks that run just before the command; ``-X importtime``
+prints each one's line on stderr the moment its import has finished, so the signal lands there
+however loaded the machine is."""
 
 
 def _interrupted_start(folder: Path, marker: str | None) -> tuple[int, list, list]:
@@ -289,9 +292,9 @@ def test_ctrl_c_while_starting_is_one_line_and_status_130(tmp_path, marker):
     text = "\n".join(lines)
     python_own = "Fatal Python error: init_import_site: Failed to import the site module"
     if marker is None and status == 1 and lines[:1] == [python_own]:
-        # Python's own report, from its site module before the ppl-ige script's first line (the
-        # interpreter's start-up, which no project code reaches: ppl_ige/command_start.py).
-        assert "ppl_ige" not in text, text
+        # Python's own report, from its site module before it reaches the first .pth file (the
+        # interpreter's start-up, which no project code reaches: setup.py, README "Ctrl-C").
+        assert "ppl_ige" not in text and "__editable__" not in text, text
         return
     assert "Traceback" not in text, text
     if status == -signal.SIGINT:
@@ -304,6 +307,20 @@ def test_ctrl_c_while_starting_is_one_line_and_status_130(tmp_path, marker):
     if left:
         data = (tmp_path / "fig.png").read_bytes()
         assert data.startswith(b"\x89PNG") and data.rstrip(b"\x00").endswith(b"IEND\xaeB`\x82"), len(data)
+
+
+def test_the_start_up_handler_is_the_first_pth_file_site_runs():
+    """setup.py's ``.pth`` file is installed in this environment's site-packages and sorts first
+    among that folder's ``.pth`` files (``site`` runs them in sorted order): before an editable
+    install's path finder, whose import is most of ``site``'s time."""
+    import sysconfig
+
+    folder = Path(sysconfig.get_paths()["purelib"])
+    pth = folder / "00-ppl-ige-ctrl-c.pth"
+    assert pth.is_file(), f"{pth} missing: reinstall (pip install -e .)"
+    assert sorted(f.name for f in folder.glob("*.pth"))[0] == pth.name
+    lines = [line for line in pth.read_text().splitlines() if line.startswith("import ")]
+    assert len(lines) == 1 and "_signal.signal(_signal.SIGINT" in lines[0] and "os._exit(130)" in lines[0]
 
 
 def test_ctrl_c_in_a_batch_keeps_the_finished_rows_for_resume(p, monkeypatch):
