@@ -3,8 +3,8 @@
 Arm 1's frame is arm 0's turned half a turn about a vertical axis through the table's centre
 ``c``: a point ``p`` of the world is ``(2 c_x - p_x, 2 c_y - p_y, p_z)`` in arm 1's frame (the map
 is its own inverse), so each arm is the reaching family's body in its own frame. Below both
-:mod:`.model` (the decision loop) and :mod:`.observer` (what one arm infers of the other), which
-import it.
+:mod:`ppl_ige.models.coordination.model` (the decision loop) and
+:mod:`ppl_ige.models.coordination.observer` (what one arm infers of the other), which import it.
 """
 
 from __future__ import annotations
