@@ -4,6 +4,7 @@ and that no other module of the engine or the families writes its own."""
 from __future__ import annotations
 
 import re
+import sys
 import warnings
 from pathlib import Path
 
@@ -91,3 +92,38 @@ def test_the_renamed_model_classes_warn_and_are_the_new_ones():
         assert value is getattr(module, new)
         assert f"{module.__name__}.{old} is deprecated: use {module.__name__}.{new};" in str(w.message)
         assert w.filename == __file__
+
+
+def test_a_moved_module_imports_at_its_old_path_with_a_warning(tmp_path, monkeypatch):
+    (tmp_path / "movedpkg" / "sub").mkdir(parents=True)
+    (tmp_path / "movedpkg" / "__init__.py").write_text("")
+    (tmp_path / "movedpkg" / "sub" / "__init__.py").write_text("")
+    (tmp_path / "movedpkg" / "sub" / "new.py").write_text("VALUE = 7\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.setattr(sys, "meta_path", list(sys.meta_path))      # the finder goes with the test
+    deprecation.moved_modules("movedpkg", {"old": "sub.new"})
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        import movedpkg.sub.new as new
+        from movedpkg import old
+    said = [w for w in caught if issubclass(w.category, DeprecationWarning)]
+    assert old is new and old.VALUE == 7 and old.__spec__.name == "movedpkg.sub.new"
+    assert [str(w.message) for w in said] == [
+        "movedpkg.old is deprecated: use movedpkg.sub.new; the old name goes in the next release"]
+    assert said[0].filename == __file__                 # the importing line, not the import machinery
+    with pytest.raises(ModuleNotFoundError):
+        import movedpkg.other  # noqa: F401
+    for name in [m for m in sys.modules if m.split(".")[0] == "movedpkg"]:
+        del sys.modules[name]
+
+
+def test_from_import_of_an_old_name_warns_once():
+    def read():
+        from ppl_ige.inference import enumerate as old  # noqa: A004
+
+        return old
+
+    from ppl_ige.inference import enumerate_posterior
+
+    value, said = _caught(read)
+    assert value is enumerate_posterior and len(said) == 1 and said[0].filename == __file__
