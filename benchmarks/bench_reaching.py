@@ -99,8 +99,8 @@ def bench_inference(scene, repeats):
           f"(ppl_ige.goals.online_posterior): median {med * 1e3:.1f} ms, best {best * 1e3:.1f} ms")
     with ige.handlers.cache(store=cache.store) as cache:       # plans and EKF precomputation memoized
         med, best = median_time(lambda: G.enumerated_posterior(scene, y), max(3, repeats // 2))
-        print(f"whole {scene.frames}-frame inference by ppl_ige.inference.enumerate_posterior of the Pyro model "
-              f"({scene.frames} sites, plans from the cache): median {med * 1e3:.1f} ms, "
+        print(f"whole {scene.frames}-frame inference by ppl_ige.inference.enumerate_posterior of the Pyro "
+              f"model ({scene.frames} sites, plans from the cache): median {med * 1e3:.1f} ms, "
               f"best {best * 1e3:.1f} ms")
         print(f"(cache: {cache.hits} hits, {cache.misses} misses)")
 
