@@ -221,15 +221,16 @@ def _write_csv(path, rows):
 
 def _cli(argv):
     """Run ``ppl-ige fit food-trucks`` through the registry's contract (cli.main)."""
+    from ppl_ige.models import cli
     from ppl_ige.models.btom.fit_command import register_fit_food_trucks
-    from ppl_ige.models.common import cli_support as cli
+    from ppl_ige.models.common import cli_support as support
 
     def build():
-        parser = cli._Parser(prog="ppl-ige")
-        sub = parser.add_subparsers(dest="command", parser_class=cli._Parser)
+        parser = support._Parser(prog="ppl-ige")
+        sub = parser.add_subparsers(dest="command", parser_class=support._Parser)
         fit = sub.add_parser("fit")
-        register_fit_food_trucks(fit.add_subparsers(dest="fit_command", parser_class=cli._Parser,
-                                                    required=True), cli.add_command)
+        register_fit_food_trucks(fit.add_subparsers(dest="fit_command", parser_class=support._Parser,
+                                                    required=True), support.add_command)
         return parser
 
     original = cli.build_parser
