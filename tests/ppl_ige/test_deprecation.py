@@ -60,14 +60,13 @@ def test_the_replace_messengers_old_attribute_warns():
 
 def test_no_module_writes_its_own_deprecation_warning():
     """Every ``DeprecationWarning`` of ppl_ige/, inference/ and models/ is raised by
-    ppl_ige/deprecation.py. models/btom/ is left out while another change moves it (its
-    ``_moved.py`` finder warns by itself: a known exception)."""
+    ppl_ige/deprecation.py."""
     own = re.compile(r"DeprecationWarning\s*,|category\s*=\s*DeprecationWarning")
     found = []
     for folder in ("ppl_ige", "inference", "models"):
         for path in sorted((ROOT / folder).rglob("*.py")):
             rel = path.relative_to(ROOT).as_posix()
-            if rel in ("ppl_ige/deprecation.py",) or rel.startswith("models/btom/"):
+            if rel == "ppl_ige/deprecation.py":
                 continue
             if own.search(path.read_text()):
                 found.append(rel)

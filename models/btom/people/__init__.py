@@ -10,18 +10,12 @@ are data: :mod:`ppl_ige.models.btom.data.judgments`. This package was the module
 still resolve here for one release, with a ``DeprecationWarning``.
 """
 
+from ppl_ige.deprecation import renamed_exports
+
 _JUDGMENTS = ("People", "OPTION_NAMES", "CSV_COLUMNS", "load_exp1_people", "load_exp2_people",
               "write_people_csv", "read_people_csv", "MAX_JUDGMENT_ROWS")
 """The old module's public names, now :mod:`ppl_ige.models.btom.data.judgments`'s."""
 
 
-def __getattr__(name):
-    if name in _JUDGMENTS:
-        from .. import _moved
-        from ..data import judgments
-
-        if hasattr(judgments, name):
-            _moved.warn_moved(f"{__name__}.{name}", f"{judgments.__name__}.{name}", __file__)
-            globals()[name] = getattr(judgments, name)      # once: \`from . import X\` asks twice
-            return globals()[name]
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+__getattr__ = renamed_exports(__name__, {n: f"ppl_ige.models.btom.data.judgments.{n}" for n in _JUDGMENTS},
+                              globals())

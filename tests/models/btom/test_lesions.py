@@ -37,8 +37,9 @@ def test_each_lesion_replaces_one_primitive(experiment):
     assert isinstance(tb, ReplaceMessenger) and tb.type == "update_belief"
     assert isinstance(nc, ReplaceMessenger) and nc.type == "plan"
     module = trucks_model if experiment == 1 else carts_model
-    assert tb.fn is (module.true_belief_update if experiment == 1 else module.true_belief_transition)
-    assert nc.fn is module.no_cost_planner
+    expected = module.true_belief_update if experiment == 1 else module.true_belief_transition
+    assert tb.implementation is expected
+    assert nc.implementation is module.no_cost_planner
 
 
 @pytest.mark.parametrize("model,experiment,message", [

@@ -101,7 +101,8 @@ def test_old_paths_warn_and_are_the_new_modules(old, monkeypatch):
     new = importlib.import_module(f"{PACKAGE}.{MOVED[old]}")
     assert module is new and module.__spec__.name == new.__name__
     messages = [str(w.message) for w in caught if issubclass(w.category, DeprecationWarning)]
-    assert messages == [f"{PACKAGE}.{old} has moved to {new.__name__}; the old name goes in the next release"]
+    assert messages == [f"{PACKAGE}.{old} is deprecated: use {new.__name__}; "
+                        "the old name goes in the next release"]
     assert caught[0].filename == __file__           # pointed at the importing line, not importlib
 
 
