@@ -21,7 +21,10 @@ def test_the_readme_program_is_the_library_program():
     def body(source: str) -> str:
         fn = ast.parse(source).body[0]
         docstring = lambda n: isinstance(n, ast.Expr) and isinstance(n.value, ast.Constant)
-        statements = [n for n in fn.body if not docstring(n)]
+        # the library checks the user's scene at the boundary (protocols.require): not the program
+        check = lambda n: (isinstance(n, ast.Expr) and isinstance(n.value, ast.Call)
+                           and getattr(n.value.func, "id", None) == "require")
+        statements = [n for n in fn.body if not docstring(n) and not check(n)]
         return ast.dump(ast.Module(body=statements[:2], type_ignores=[]))     # the goal and its observation
 
     assert body(_python_blocks()[0]) == body(inspect.getsource(goal_model))
