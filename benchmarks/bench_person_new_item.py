@@ -38,6 +38,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from bench_person_reaching import _ci as _cell  # the interval cell of the main person benchmark
 from tqdm import tqdm
 
 from ppl_ige.models.reaching import person_baselines as B
@@ -88,10 +89,6 @@ def readings(fitted, train, valid):
             out["heading"].append({"labels": heading.labels(d.observed), "probs": heading.probs(d.observed)})
     order = [d for k in range(len(items)) for d in valid if d.item == k]
     return out, offsets, order
-
-
-def _cell(c, fmt="{:.2f}"):
-    return "-" if c is None else (fmt + " [" + fmt + ", " + fmt + "]").format(c["value"], c["low"], c["high"])
 
 
 def page(args, summary, offsets, fitted, n_valid, wall, started) -> str:

@@ -151,7 +151,7 @@ class ILQG:
         """Plan every goal of ``task`` for ``body``.
 
         :param body: a :class:`~ppl_ige.physics.world.Body`.
-        :param task: a task (the protocol in :mod:`ppl_ige.planning.tasks.reach`).
+        :param task: a task (the protocol in :mod:`ppl_ige.planning.tasks`).
         :param start: start state (nx,) or (*b, nx) (default ``body.start``).
         :param warm_start: a plan or controls (..., T, nu) to start every goal from.
         :param horizon: T, in control steps (default ``body.horizon``).

@@ -72,8 +72,8 @@ class ViaOffsetReachTask(ReachTask):
         return int(min(max(round(self.phase * T), 1), max(T - 1, 1)))
 
     def _via_terms(self, body, X, idx):
-        """``(t_v, P_g (N, 3, 3), r (N, 3), u (N,))``: the projector, ``p(x_{t_v}) - p(x_0) - L``
-        and the weight per goal."""
+        """``(t_v, P_g (N, 3, 3), p(x_0) (N, 3), u (N,))``: the via frame, the projector across each
+        goal's line, the site's start and the weight per goal."""
         idx = np.asarray(idx)
         T = X.shape[1] - 1
         tv = self.via_frame(T)

@@ -41,7 +41,7 @@ def _scene():
 
 def test_paths_with_a_known_offset_give_it_back():
     est = mid_path_offset(_demos(8), ITEMS, _scene(), bootstrap=50)
-    np.testing.assert_allclose(est.value, OFFSET, atol=2e-4)  # linear interpolation between frames
+    np.testing.assert_allclose(est.value, OFFSET, atol=3e-5)  # interpolation between frames: measured 1e-5
     assert est.used == 8 and est.left_out == 0
 
 

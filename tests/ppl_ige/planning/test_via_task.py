@@ -58,7 +58,7 @@ def test_the_plan_passes_the_via_point_across_its_line_and_still_arrives(body):
         P = np.eye(3) - np.outer(line, line)
         across = P @ (curved.states[k, tv, :3] - START)
         np.testing.assert_allclose(across, P @ OFFSET, atol=2e-5)  # measured 3 um
-        assert np.linalg.norm(P @ (straight.states[k, tv, :3] - START)) < 5e-5  # measured 5 um
+        assert np.linalg.norm(P @ (straight.states[k, tv, :3] - START)) < 2e-5  # measured 5 um
         assert np.linalg.norm(curved.states[k, -1, :3] - g) < 0.01
 
 
