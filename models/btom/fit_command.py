@@ -18,7 +18,7 @@ from __future__ import annotations
 import os
 import sys
 
-from .fit.run import FIT_MODELS
+from .model_names import FIT_MODELS
 
 MAX_STEPS = 100_000
 MAX_SAMPLES = 20_000

@@ -20,14 +20,10 @@ from contextlib import AbstractContextManager, nullcontext
 import ppl_ige as ige
 
 from .carts import model as carts_model
+from .model_names import EXPERIMENTS, MODELS
 from .trucks import model as trucks_model
 
 __all__ = ["MODELS", "EXPERIMENTS", "lesion", "check_model"]
-
-MODELS = ("btom", "true-belief", "no-cost")
-"""The full model and its two lesions, as the command line names them."""
-
-EXPERIMENTS = (1, 2)
 
 
 def check_model(model: str) -> str:

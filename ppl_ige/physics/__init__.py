@@ -4,29 +4,24 @@ Every body is built one way: a ``build_*`` function takes the body's description
 ``...Description`` dataclass; the ADROIT hand's is its scene name, a user's model its MJCF file)
 and returns a :class:`Body` (a subclass where the body needs more: :class:`ManipulationBody`,
 :class:`AdroitBody`).
+
+The names load on first use (:func:`ppl_ige.lazy.lazy_exports`), so a command that uses one body
+imports neither the others nor their dependencies.
 """
 
-from ..deprecation import renamed_exports
-from .adroit import AdroitBody, build_adroit
-from .arm import ArmDescription, build_arm, default_targets
-from .car import CarDescription, build_car
-from .hand import HandDescription, ManipulationBody, build_hand
-from .kinematics import Kinematics
-from .mjcf import body_from_mjcf
-from .point_hand import PointHandDescription, build_point_hand
-from .room import RoomDescription, build_room
-from .world import Body
+from ..lazy import lazy_exports
 
-__all__ = [
-    "Body", "Kinematics",
-    "ArmDescription", "build_arm", "default_targets",
-    "CarDescription", "build_car",
-    "RoomDescription", "build_room",
-    "HandDescription", "build_hand", "ManipulationBody",
-    "AdroitBody", "build_adroit",
-    "PointHandDescription", "build_point_hand",
-    "body_from_mjcf",
-]
+_WHERE = {
+    "Body": ".world", "Kinematics": ".kinematics",
+    "ArmDescription": ".arm", "build_arm": ".arm", "default_targets": ".arm",
+    "CarDescription": ".car", "build_car": ".car",
+    "RoomDescription": ".room", "build_room": ".room",
+    "HandDescription": ".hand", "build_hand": ".hand", "ManipulationBody": ".hand",
+    "AdroitBody": ".adroit", "build_adroit": ".adroit",
+    "PointHandDescription": ".point_hand", "build_point_hand": ".point_hand",
+    "body_from_mjcf": ".mjcf",
+}
 
+__all__ = list(_WHERE)
 
-__getattr__ = renamed_exports(__name__, {"HandScene": "HandDescription"}, globals())
+__getattr__, __dir__ = lazy_exports(__name__, _WHERE, renamed={"HandScene": "HandDescription"})

@@ -1,20 +1,21 @@
 """Planning: iLQG and learned local models for continuous bodies; value iteration, POMDP and
-game planners for grids."""
+game planners for grids.
 
-from .belief_grid import BeliefGrid
-from .default import planner_for
-from .ilqg import ILQG, Plan, backward_pass
-from .joint_planning import JointPlanner
-from .level_k import LevelKPlanner
-from .local_models import LearnedLocalModels, LocalModelsPlan
-from .markov_game import MarkovGame
-from .pomdp import GridPOMDP
-from .reachable_beliefs import DeterministicPOMDP, reachable_belief_planner
-from .tasks import ReachTask
+The names load on first use (:func:`ppl_ige.lazy.lazy_exports`): a reach imports iLQG without
+the learned local models or the game planners.
+"""
 
-__all__ = [
-    "ILQG", "Plan", "backward_pass", "ReachTask",
-    "LearnedLocalModels", "LocalModelsPlan",
-    "BeliefGrid", "GridPOMDP", "DeterministicPOMDP", "reachable_belief_planner",
-    "MarkovGame", "JointPlanner", "LevelKPlanner", "planner_for",
-]
+from ..lazy import lazy_exports
+
+_WHERE = {
+    "ILQG": ".ilqg", "Plan": ".ilqg", "backward_pass": ".ilqg", "ReachTask": ".tasks",
+    "LearnedLocalModels": ".local_models", "LocalModelsPlan": ".local_models",
+    "BeliefGrid": ".belief_grid", "GridPOMDP": ".pomdp", "DeterministicPOMDP": ".reachable_beliefs",
+    "reachable_belief_planner": ".reachable_beliefs",
+    "MarkovGame": ".markov_game", "JointPlanner": ".joint_planning", "LevelKPlanner": ".level_k",
+    "planner_for": ".default",
+}
+
+__all__ = list(_WHERE)
+
+__getattr__, __dir__ = lazy_exports(__name__, _WHERE)

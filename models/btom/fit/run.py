@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import torch
 
-from ..lesions import MODELS
+from ..model_names import FIT_MODELS, MODELS, MOTION_HEURISTIC
 from .evaluate import cross_validate, psis_loo
 from .hierarchical import Fit, derived, fit_nuts, fit_svi
 from .ratings import Ratings
@@ -27,9 +27,6 @@ from .table import BETA_RANGE, NODES, BetaTable, FixedPredictions
 
 __all__ = ["FIT_MODELS", "QUANTITIES", "FoodTruckFit", "fit_food_trucks", "build_tables", "INTERVAL"]
 
-MOTION_HEURISTIC = "motion-heuristic"
-FIT_MODELS = MODELS + (MOTION_HEURISTIC,)
-"""The models that can be fitted: BToM, its lesions, and the authors' motion heuristic (no beta)."""
 QUANTITIES = {1: ("desire", "belief"), 2: ("world",)}
 INTERVAL = (0.025, 0.975)
 """The posterior interval reported: central 95%."""
