@@ -8,7 +8,7 @@ import numpy as np
 from ..linalg import symmetrized
 from .box_qp import box_qp
 
-__all__ = ["backward_pass", "riccati_sweep", "augmented_dynamics", "augmented_costs"]
+__all__ = ["backward_pass", "riccati_sweep", "augmented_dynamics", "augmented_costs", "cholesky_inverse"]
 
 
 def _without_non_finite(A, B, lx, lu, lxx, luu, lux):
@@ -110,7 +110,7 @@ def augmented_costs(lxx, lux, luu, lx, lu):
     return H
 
 
-def riccati_sweep(F, lH, V, reg_uu=None, reg_ux=None, check=True, bounds=None, stop=False):
+def riccati_sweep(F, lH, V, reg_uu=None, reg_ux=None, check=True, bounds=None, stop=False, order="joint"):
     """The time-varying Riccati recursion, backwards over T steps, for N problems at once: the one
     backward pass of the engine (iLQG's :func:`backward_pass`, the learned local models' LQG).
 
@@ -120,49 +120,134 @@ def riccati_sweep(F, lH, V, reg_uu=None, reg_ux=None, check=True, bounds=None, s
     ``V = MᵀHM`` with ``M = [[I, 0], [0, 1], [K, k]]`` (Tassa, Erez & Todorov 2012's ``V_x``,
     ``V_xx`` updates in one product), symmetrized.
 
+    ``order`` picks the order of the floating-point operations, not the recursion (the two agree to
+    round-off, about 1e-16 relative): ``"joint"`` (iLQG's) forms ``H`` and ``V`` as the products over
+    ``[x; 1; u]`` above and the gains from LAPACK's inverse; ``"blocks"`` (the learned local models',
+    Levine & Abbeel 2014 Eq. 2-3, as that pass was written before it was this one) works on ``[x; u]``
+    with ``F_t = [A B]``, ``f_t``: ``Q_zz = sym(l_zz + FᵀV_xx F)``, ``q_z = l_z + FᵀV_xx f + Fᵀv_x``,
+    the inverse from the Cholesky factor ``L`` of ``Q_uu + reg_uu`` (``L⁻ᵀL⁻¹``), ``K`` and ``k``
+    apart, ``V_xx = sym(Q_xx + Q_uxᵀK)``, ``v_x = q_x + Q_uxᵀk``. The learned local models amplify
+    round-off over their iterations (a 4e-16 change moves the ADROIT benchmark's costs by 0.5), so
+    each caller keeps its order and its numbers. In ``"blocks"`` ``lH``'s x-u block may differ from
+    the transpose of its u-x block (``l_zz`` as computed; ``Q_zz`` is symmetrized after the sum), and
+    ``reg_uu``, ``reg_ux`` and ``bounds`` must be None: its shortened value update equals ``MᵀHM``
+    only for the unregularized, unconstrained gains.
+
     :param F: (N, T, na, nz); ``lH``: (N, T, nz, nz); ``V``: (N, na, na).
     :param reg_uu: None or (N, T, nu, nu) added to ``Q_uu`` for the gains; ``reg_ux``: None or
         (N, T, nu, na) added to ``[Q_ux Q_u]``.
     :param check: test every ``Q_uu + reg_uu`` for positive definiteness (a failing problem
-        continues with ``I`` and is flagged).
+        continues with ``I`` and is flagged): by its smallest eigenvalue in ``"joint"``; in
+        ``"blocks"`` by its Cholesky factor, which that order always computes.
     :param stop: return at the first ``Q_uu`` that is not positive definite (``ok`` False; the
         gains of the steps not reached are left unset).
     :param bounds: None, or ``(lower, upper)`` (N, T, nu) bounds on ``k`` (box-constrained QP).
+    :param order: ``"joint"`` or ``"blocks"``.
     :returns: ``Kk`` (N, T, nu, na) the gains ``[K k]``, ``Qu_uu`` (N, T, nu, 1 + nu) the
         unregularized ``[Q_u Q_uu]``, and ``ok`` (N,).
     """
+    if order not in ("joint", "blocks"):
+        raise ValueError(f"order must be 'joint' or 'blocks', got {order!r}")
+    if order == "blocks" and not (reg_uu is None and reg_ux is None and bounds is None):
+        raise ValueError("order='blocks' takes no reg_uu, reg_ux or bounds (its value update assumes none)")
     N, T, na, nz = F.shape
     nx, nu = na - 1, nz - na
-    FT = np.swapaxes(F, -1, -2)
     Kk = np.empty((N, T, nu, na))
     Qu_uu = np.empty((N, T, nu, 1 + nu))
     ok = np.ones(N, dtype=bool)
-    M = np.zeros((N, nz, na))
+    M = np.zeros((N, nz, na))  # [[I, 0], [0, 1], [K, k]]: the gains are written into its last rows
     M[:, :na, :] = np.eye(na)
-    MT = np.swapaxes(M, -1, -2)
+    if order == "blocks":
+        V = (np.ascontiguousarray(V[:, :nx, :nx]), V[:, :nx, nx].copy())
     for t in range(T - 1, -1, -1):
-        H = lH[:, t] + FT[:, t] @ V @ F[:, t]
-        Quu_r = H[:, na:, na:] if reg_uu is None else H[:, na:, na:] + reg_uu[:, t]
-        if check:
-            try:
-                np.linalg.cholesky(Quu_r)
-            except np.linalg.LinAlgError:
-                bad = np.linalg.eigvalsh(Quu_r)[:, 0] <= 0
-                ok &= ~bad
-                if stop:
-                    return Kk, Qu_uu, ok
-                Quu_r = np.where(bad[:, None, None], np.eye(nu), Quu_r)
-        rhs = H[:, na:, :na] if reg_ux is None else H[:, na:, :na] + reg_ux[:, t]
-        np.negative(np.linalg.inv(Quu_r) @ rhs, out=M[:, na:, :])  # inv: 6x6 SPD, faster than solve
-        if bounds is not None:
-            lo, hi = bounds[0][:, t], bounds[1][:, t]
-            k_t = M[:, na:, nx]
-            out = np.flatnonzero(((k_t < lo - 1e-12) | (k_t > hi + 1e-12)).any(-1))
-            if len(out):
-                k_box, K_box, _ = box_qp(Quu_r[out], rhs[out, :, nx], rhs[out, :, :nx], lo[out], hi[out])
-                M[out, na:, :nx] = K_box
-                M[out, na:, nx] = k_box
+        if order == "joint":
+            reg = (None if reg_uu is None else reg_uu[:, t], None if reg_ux is None else reg_ux[:, t])
+            box = None if bounds is None else (bounds[0][:, t], bounds[1][:, t])
+            Qu, Quu, bad, V_next = _step_joint(F[:, t], lH[:, t], V, M, reg, check, box)
+        else:
+            Qu, Quu, bad, V_next = _step_blocks(F[:, t], lH[:, t], V, M)
+        ok &= ~bad
+        if stop and bad.any():
+            return Kk, Qu_uu, ok
         Kk[:, t] = M[:, na:, :]
-        Qu_uu[:, t] = H[:, na:, nx:]
-        V = symmetrized(MT @ H @ M)
+        Qu_uu[:, t, :, 0], Qu_uu[:, t, :, 1:] = Qu, Quu
+        V = V_next
     return Kk, Qu_uu, ok
+
+
+def _step_joint(Ft, lHt, V, M, reg, check, box):
+    """One step of :func:`riccati_sweep` in the ``"joint"`` order: the gains written into ``M``'s
+    last rows; returns ``Q_u`` (N, nu), ``Q_uu`` (N, nu, nu), which problems' ``Q_uu + reg`` was not
+    positive definite (N,) and the next value (N, na, na)."""
+    na = Ft.shape[-2]
+    nx = na - 1
+    H = lHt + np.swapaxes(Ft, -1, -2) @ V @ Ft
+    Quu_r = H[:, na:, na:] if reg[0] is None else H[:, na:, na:] + reg[0]
+    bad = np.zeros(len(H), dtype=bool)
+    if check:
+        try:
+            np.linalg.cholesky(Quu_r)
+        except np.linalg.LinAlgError:
+            bad = np.linalg.eigvalsh(Quu_r)[:, 0] <= 0
+            Quu_r = np.where(bad[:, None, None], np.eye(Quu_r.shape[-1]), Quu_r)
+    rhs = H[:, na:, :na] if reg[1] is None else H[:, na:, :na] + reg[1]
+    np.negative(np.linalg.inv(Quu_r) @ rhs, out=M[:, na:, :])  # inv: 6x6 SPD, faster than solve
+    if box is not None:
+        lo, hi = box
+        k_t = M[:, na:, nx]
+        out = np.flatnonzero(((k_t < lo - 1e-12) | (k_t > hi + 1e-12)).any(-1))
+        if len(out):
+            k_box, K_box, _ = box_qp(Quu_r[out], rhs[out, :, nx], rhs[out, :, :nx], lo[out], hi[out])
+            M[out, na:, :nx] = K_box
+            M[out, na:, nx] = k_box
+    return H[:, na:, nx], H[:, na:, na:], bad, symmetrized(np.swapaxes(M, -1, -2) @ H @ M)
+
+
+def _step_blocks(Ft, lHt, V, M):
+    """One step of :func:`riccati_sweep` in the ``"blocks"`` order, as :func:`_step_joint` (the value
+    as ``(V_xx, v_x)``)."""
+    na = Ft.shape[-2]
+    nx = na - 1
+    Qzz, qz = _q_blocks(Ft, lHt, V, np.r_[:nx, na:Ft.shape[-1]], nx)
+    Quu, Qux, Qu = Qzz[:, nx:, nx:], Qzz[:, nx:, :nx], qz[:, nx:]
+    inv, bad = cholesky_inverse(Quu)  # K and k apart, each from L⁻ᵀL⁻¹
+    K, k = -inv @ Qux, (-inv @ Qu[..., None])[..., 0]
+    M[:, na:, :nx], M[:, na:, nx] = K, k
+    QuxT = np.swapaxes(Qux, -1, -2)
+    V_next = (symmetrized(Qzz[:, :nx, :nx] + QuxT @ K), qz[:, :nx] + (QuxT @ k[..., None])[..., 0])
+    return Qu, Quu, bad, V_next
+
+
+def _q_blocks(Ft, lHt, V, xu, nx):
+    """One step's ``Q_zz`` (N, nx+nu, nx+nu) and ``q_z`` (N, nx+nu) over ``z = [x; u]`` in the
+    ``"blocks"`` order of :func:`riccati_sweep`, from ``F_t`` (N, na, nz), ``lH_t`` (N, nz, nz) over
+    ``[x; 1; u]`` and the value ``(V_xx, v_x)``; ``xu`` indexes ``[x; u]`` within ``[x; 1; u]``."""
+    c = np.ascontiguousarray  # the layout matters: a transposed operand changes BLAS's sums
+    Fz, f = c(Ft[:, :nx][:, :, xu]), c(Ft[:, :nx, nx])
+    lzz, lz = c(lHt[:, xu][:, :, xu]), c(lHt[:, nx, xu])
+    Vxx, vx = V
+    FzT = np.swapaxes(Fz, -1, -2)
+    FV = FzT @ Vxx
+    Qzz = symmetrized(lzz + FV @ Fz)
+    qz = lz + (FV @ f[..., None])[..., 0] + (FzT @ vx[..., None])[..., 0]
+    return Qzz, qz
+
+
+def cholesky_inverse(Q):
+    """``Q⁻¹ = L⁻ᵀL⁻¹`` from the Cholesky factor ``Q = LLᵀ`` (``L⁻¹`` by LAPACK's solve against
+    ``I``) for a stack ``Q`` (N, n, n), and which ``Q`` have no factor, (N,) bool (their inverse is
+    ``I``). The learned local models' LQG covariance ``Q_uu⁻¹`` is this same computation."""
+    Q = np.array(Q, dtype=float)
+    bad = np.zeros(len(Q), dtype=bool)
+    try:
+        L = np.linalg.cholesky(Q)
+    except np.linalg.LinAlgError:
+        for i in range(len(Q)):
+            try:
+                np.linalg.cholesky(Q[i])
+            except np.linalg.LinAlgError:
+                bad[i] = True
+        Q[bad] = np.eye(Q.shape[-1])
+        L = np.linalg.cholesky(Q)
+    Linv = np.linalg.solve(L, np.broadcast_to(np.eye(Q.shape[-1]), Q.shape))
+    return np.swapaxes(Linv, -1, -2) @ Linv, bad

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..backward import augmented_costs, augmented_dynamics, riccati_sweep
+from ..backward import augmented_costs, augmented_dynamics, cholesky_inverse, riccati_sweep
 from ._linalg import symmetrized
 from .dynamics import LinearGaussianDynamics
 
@@ -157,7 +157,8 @@ def lqg_backward(
 ) -> LinearGaussianController:
     """The maximum-entropy LQG controller for the cost ``l_t / η - log p_old(u_t | x_t)``.
 
-    The engine's Riccati recursion (:func:`~ppl_ige.planning.backward.riccati_sweep`) in absolute
+    The engine's Riccati recursion (:func:`~ppl_ige.planning.backward.riccati_sweep`, in its
+    ``"blocks"`` order of operations, this pass's own before the two were one) in absolute
     coordinates (``z = [x; u]``, dynamics ``x' = F z + f``, the affine term in the augmented
     dynamics): ``Q_zz = C_t/η + M'P̄M + F'V_xx F``, ``q_z = c_t/η - M'P̄k̄ + F'(V_xx f + v_x)``
     with ``M = [-K̄, I]``; the new controller is ``K = -Q_uu^-1 Q_ux``, ``k = -Q_uu^-1 q_u``,
@@ -174,16 +175,17 @@ def lqg_backward(
     M = np.zeros((T, nu, nx + nu))
     M[:, :, :nx], M[:, :, nx:] = -old.K, np.eye(nu)
     MP = np.swapaxes(M, -1, -2) @ Pold
-    Czz = symmetrized(C[:T] / eta + MP @ M)                                   # l_t/η - log p_old: quadratic
-    cz = c[:T] / eta - (MP @ old.k[..., None])[..., 0]                          # and linear terms
+    Czz = C[:T] / eta + MP @ M                                     # l_t/η - log p_old: quadratic
+    cz = c[:T] / eta - (MP @ old.k[..., None])[..., 0]              # and linear terms
     lH = augmented_costs(Czz[:, :nx, :nx], Czz[:, nx:, :nx], Czz[:, nx:, nx:], cz[:, :nx], cz[:, nx:])
+    lH[:, :nx, nx + 1:] = Czz[:, :nx, nx:]  # as computed: "blocks" symmetrizes Q_zz after the sum
     V = augmented_costs(C[T, :nx, :nx] / eta, None, None, c[T, :nx] / eta, None)
     F = augmented_dynamics(dyn.F[:, :, :nx], dyn.F[:, :, nx:], dyn.f)
-    Kk, Qu_uu, ok = riccati_sweep(F[None], lH[None], V[None], check=True, stop=True)
+    Kk, Qu_uu, ok = riccati_sweep(F[None], lH[None], V[None], stop=True, order="blocks")
     if not ok[0]:
         raise NotPositiveDefinite(f"Q_uu not positive definite at eta={eta:.3g}")
     K, k = Kk[0, ..., :nx], Kk[0, ..., nx]
-    cov = symmetrized(np.linalg.inv(Qu_uu[0, ..., 1:]))
+    cov = symmetrized(cholesky_inverse(Qu_uu[0, ..., 1:])[0])
     return LinearGaussianController(K, k, cov)
 
 
