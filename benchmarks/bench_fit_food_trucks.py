@@ -74,15 +74,34 @@ def part_svi(repeats: int) -> dict:
     return {"table_cpu_s": c_table, "table_wall_s": w_table, "runs": runs}
 
 
-def part_nuts() -> dict:
+def worst_sites(idata, k: int = 6) -> list:
+    """The k coordinates with the largest R-hat: (site[index], R-hat, bulk ESS)."""
+    import arviz as az
+
+    rhat, ess = az.rhat(idata), az.ess(idata)
+    rows = []
+    for v in rhat.data_vars:
+        r, e = rhat[v].values.reshape(-1), ess[v].values.reshape(-1)
+        shape = rhat[v].values.shape
+        for j in range(r.size):
+            index = list(map(int, divmod(j, shape[-1]))) if len(shape) == 2 else ([j] if shape else [])
+            rows.append((f"{v}{index}", round(float(r[j]), 4), round(float(e[j]), 1)))
+    return sorted(rows, key=lambda row: -row[1])[:k]
+
+
+def part_nuts(draws_path: str | None = None) -> dict:
     data, _, ratings = _exp1_ratings()
     tables, c_table, _ = cpu(lambda: build_tables(1, data, ratings, ("btom",)))
     svi, c_svi, _ = cpu(lambda: fit_svi(ratings, tables["btom"], steps=1500, seed=0))
     nuts, c_nuts, w_nuts = cpu(lambda: fit_nuts(ratings, tables["btom"], warmup=300, samples=500, chains=2,
                                                 init=svi, seed=0, progress=True))
-    beta = derived(nuts.flat())["group_log_beta"].exp()
+    d = derived(nuts.flat())
+    if draws_path:
+        torch.save(nuts.draws, draws_path)
     return {"table_cpu_s": c_table, "svi_cpu_s": c_svi, "nuts_cpu_s": c_nuts, "nuts_wall_s": w_nuts,
-            "diagnostics": nuts.diagnostics, "group_beta": float(beta.mean())}
+            "diagnostics": nuts.diagnostics, "group_beta": float(d["group_log_beta"].exp().mean()),
+            "worst_sites": worst_sites(nuts.idata),
+            "subject_log_beta": [round(float(v), 3) for v in d["log_beta"].mean(0)]}
 
 
 def part_compare(experiment: int) -> dict:
@@ -102,6 +121,7 @@ def main() -> None:
     p.add_argument("--repeats", type=int, default=3)
     p.add_argument("--exp2", action="store_true", help="also the comparison of Experiment 2")
     p.add_argument("--json", default="/tmp/bench_fit_food_trucks.json")
+    p.add_argument("--draws", default=None, help="save NUTS's draws (torch.save) to this file")
     args = p.parse_args()
     torch.set_num_threads(1)
     out = {}
@@ -111,7 +131,7 @@ def main() -> None:
         elif part == "svi":
             out["svi"] = part_svi(args.repeats)
         elif part == "nuts":
-            out["nuts"] = part_nuts()
+            out["nuts"] = part_nuts(args.draws)
         elif part == "compare":
             out["compare_exp1"] = part_compare(1)
             if args.exp2:

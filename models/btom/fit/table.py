@@ -5,9 +5,20 @@
 spaced in x = log β, and interpolates between them by cubic Hermite polynomials (values and
 first derivatives matched at the nodes, so the error is O(h^4) in the spacing h; the tests hold
 it to the exact predictor between nodes). One evaluation at any K betas is a gather and a few
-products, differentiable in x, which is what NUTS and SVI need: thousands of gradients. Below
-and above the node range the predictions are held at the end values (zero slope), and
-:attr:`BetaTable.range` says where that starts.
+products, differentiable in x, which is what NUTS and SVI need: thousands of gradients.
+
+Past the end nodes x_0 and x_{G-1} the table continues with a continuous slope (C^1: no kink in
+the potential's gradient for a sampler to meet; holding the end values, as an earlier version
+did, made the slope jump to 0 at beta 0.1, where one subject's posterior lay):
+
+    x < x_0:      f(x) = f_0 + s_0 (e^{x - x_0} - 1),
+    x > x_{G-1}:  f(x) = f_{G-1} + s_{G-1} (1 - e^{-(x - x_{G-1})}),
+
+with f and s = df/dx the end node's values and slopes. Below, this is the predictions' own
+form as beta -> 0 (f = f(0) + g β + O(β^2), so s = β g + O(β^2) and f_0 - s_0 = f(0) + O(β_0^2));
+on Experiment 1 at β_0 = 0.001 it is within 1e-3 of the exact predictions down to beta 0 (at
+β_0 = 0.01 it was 0.06 off). Above 40 the continuation is smooth but not exact (the predictions
+still move a little there as near-ties between moves resolve); people's betas lie far below.
 
 :class:`FixedPredictions` is a model without beta (the authors' motion heuristic) in the same
 interface.
@@ -21,11 +32,13 @@ import torch
 
 __all__ = ["BetaTable", "FixedPredictions", "BETA_RANGE", "NODES"]
 
-BETA_RANGE = (0.1, 40.0)
-"""Betas the tables cover: from near-random moves to a hard max (Experiment 1's gaps are at
-least one move's cost, so at 40 a worse move has odds below e^-40)."""
-NODES = 25
-"""Nodes of a table over :data:`BETA_RANGE` (spacing 0.25 in log beta)."""
+BETA_RANGE = (0.001, 40.0)
+"""Betas the tables' nodes cover: from nearly random moves (where the predictions are linear
+in beta) to nearly a hard max. The lower end was 0.1 until the Experiment 1 NUTS diagnostics
+(issue 28) showed a subject's posterior straddling it."""
+NODES = 43
+"""Nodes of a table over :data:`BETA_RANGE` (spacing 0.252 in log beta, as the earlier 25 nodes
+over 0.1..40)."""
 
 
 class BetaTable:
@@ -66,16 +79,22 @@ class BetaTable:
                 for o in range(self.n_options[q])]
 
     def __call__(self, log_beta: torch.Tensor) -> torch.Tensor:
-        """Predictions at ``log_beta`` (any shape (...,)), (..., C); differentiable in log beta."""
-        x = log_beta.clamp(float(self.x[0]), float(self.x[-1]))
+        """Predictions at ``log_beta`` (any shape (...,)), (..., C); differentiable in log beta,
+        with a continuous slope everywhere (past the nodes: the module docstring's continuation)."""
+        lo, hi = float(self.x[0]), float(self.x[-1])
+        x = log_beta.clamp(lo, hi)
         u = (x - self.x[0]) / self.h
         i = u.detach().floor().clamp(0, len(self.x) - 2).long()
         t = (u - i)[..., None]
         f0, f1 = self.values[i], self.values[i + 1]
         s0, s1 = self.slopes[i] * self.h, self.slopes[i + 1] * self.h
         t2, t3 = t * t, t * t * t
-        return ((2 * t3 - 3 * t2 + 1) * f0 + (t3 - 2 * t2 + t) * s0 + (3 * t2 - 2 * t3) * f1
-                + (t3 - t2) * s1)
+        inside = ((2 * t3 - 3 * t2 + 1) * f0 + (t3 - 2 * t2 + t) * s0 + (3 * t2 - 2 * t3) * f1
+                  + (t3 - t2) * s1)
+        zero = torch.zeros_like(log_beta)
+        below = torch.where(log_beta < lo, log_beta - lo, zero)[..., None]           # <= 0
+        above = torch.where(log_beta > hi, log_beta - hi, zero)[..., None]           # >= 0
+        return inside + self.slopes[0] * torch.expm1(below) - self.slopes[-1] * torch.expm1(-above)
 
 
 class FixedPredictions:

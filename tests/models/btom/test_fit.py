@@ -80,18 +80,42 @@ def test_truck_slopes_match_finite_differences_and_autograd(btom_predictor):
 
 
 def test_the_table_interpolates_the_exact_predictions(btom_predictor):
-    """Cubic Hermite in log beta with exact slopes: between nodes within 0.01 of the exact
-    predictions (on the 1..7 desire scale; measured 0.006 over all 78 scenarios, 25 nodes)."""
+    """Cubic Hermite in log beta with exact slopes: between nodes within 0.003 of the exact
+    predictions (on the 1..7 desire scale; measured 0.0021 over the 73 analysed scenarios, 43
+    nodes over 0.001..40)."""
     table = BetaTable(btom_predictor)
     assert torch.allclose(table(table.x), table.values, atol=1e-12)
     mid = (table.x[:-1] + table.x[1:]) / 2
     exact = table.flatten(btom_predictor.predict(mid.exp()))
-    assert float((table(mid) - exact).abs().max()) < 0.01
+    assert float((table(mid) - exact).abs().max()) < 0.003
     x = torch.tensor([0.3], dtype=torch.float64, requires_grad=True)
     (g,) = torch.autograd.grad(table(x).sum(), x)
     h = 1e-6
     fd = (table(x.detach() + h).sum() - table(x.detach() - h).sum()) / (2 * h)
     assert abs(float(g) - float(fd)) < 1e-5 * max(1.0, abs(float(fd)))
+
+
+def test_the_table_continues_smoothly_past_its_ends(btom_predictor):
+    """Past the end nodes the table's slope is continuous (no kink for NUTS: the clamped table
+    had slope 0 there) and, below beta 0.001, it is the exact predictions' linear-in-beta limit:
+    within 1e-3 of them down to beta 1e-6 (measured 5.3e-4 over the 73 scenarios). Just above
+    40 (beta 45) within 0.02 (measured 0.013)."""
+    table = BetaTable(btom_predictor)
+    lo, hi = float(table.x[0]), float(table.x[-1])
+    below = torch.tensor([1e-6, 1e-5, 3e-4], dtype=torch.float64).log()
+    exact = table.flatten(btom_predictor.predict(below.exp()))
+    assert float((table(below) - exact).abs().max()) < 1e-3
+    near = torch.tensor([45.0], dtype=torch.float64)
+    exact = table.flatten(btom_predictor.predict(near))
+    assert float((table(near.log()) - exact).abs().max()) < 0.02
+    for end, slope in ((lo, table.slopes[0]), (hi, table.slopes[-1])):
+        for side in (-1e-4, 1e-4):
+            x = torch.tensor([end + side], dtype=torch.float64, requires_grad=True)
+            (g,) = torch.autograd.grad((table(x)[0] * slope).sum(), x)
+            assert abs(float(g) - float((slope * slope).sum())) < 1e-3 * float((slope * slope).sum())
+    x = torch.tensor([lo - 2.0], dtype=torch.float64, requires_grad=True)
+    (g,) = torch.autograd.grad(table(x).sum(), x)
+    assert abs(float(g) - float(table.slopes[0].sum()) * np.exp(-2.0)) < 1e-9 + 1e-6 * abs(float(g))
 
 
 def test_cart_predictions_equal_enumeration(plans):
