@@ -159,13 +159,14 @@ def riccati_sweep(F, lH, V, reg_uu=None, reg_ux=None, check=True, bounds=None, s
     M[:, :na, :] = np.eye(na)
     if order == "blocks":
         V = (np.ascontiguousarray(V[:, :nx, :nx]), V[:, :nx, nx].copy())
+        blocks = _blocks(F, lH)
     for t in range(T - 1, -1, -1):
         if order == "joint":
             reg = (None if reg_uu is None else reg_uu[:, t], None if reg_ux is None else reg_ux[:, t])
             box = None if bounds is None else (bounds[0][:, t], bounds[1][:, t])
             Qu, Quu, bad, V_next = _step_joint(F[:, t], lH[:, t], V, M, reg, check, box)
         else:
-            Qu, Quu, bad, V_next = _step_blocks(F[:, t], lH[:, t], V, M)
+            Qu, Quu, bad, V_next = _step_blocks(*(b[:, t] for b in blocks), V, M)
         ok &= ~bad
         if stop and bad.any():
             return Kk, Qu_uu, ok
@@ -203,34 +204,36 @@ def _step_joint(Ft, lHt, V, M, reg, check, box):
     return H[:, na:, nx], H[:, na:, na:], bad, symmetrized(np.swapaxes(M, -1, -2) @ H @ M)
 
 
-def _step_blocks(Ft, lHt, V, M):
-    """One step of :func:`riccati_sweep` in the ``"blocks"`` order, as :func:`_step_joint` (the value
-    as ``(V_xx, v_x)``)."""
-    na = Ft.shape[-2]
+def _blocks(F, lH):
+    """The ``"blocks"`` order's operands over ``z = [x; u]``, each C-contiguous (the layout matters: a
+    transposed operand changes BLAS's sums): ``[A B]`` (N, T, nx, nx+nu), ``f`` (N, T, nx) from ``F``
+    and ``l_zz`` (N, T, nx+nu, nx+nu), ``l_z`` (N, T, nx+nu) from ``lH``."""
+    na = F.shape[-2]
     nx = na - 1
-    Qzz, qz = _q_blocks(Ft, lHt, V, np.r_[:nx, na:Ft.shape[-1]], nx)
-    Quu, Qux, Qu = Qzz[:, nx:, nx:], Qzz[:, nx:, :nx], qz[:, nx:]
-    inv, bad = cholesky_inverse(Quu)  # K and k apart, each from L⁻ᵀL⁻¹
-    K, k = -inv @ Qux, (-inv @ Qu[..., None])[..., 0]
-    M[:, na:, :nx], M[:, na:, nx] = K, k
-    QuxT = np.swapaxes(Qux, -1, -2)
-    V_next = (symmetrized(Qzz[:, :nx, :nx] + QuxT @ K), qz[:, :nx] + (QuxT @ k[..., None])[..., 0])
-    return Qu, Quu, bad, V_next
+    xu = lambda a: np.concatenate([a[..., :nx], a[..., na:]], -1)  # noqa: E731 - slices, no fancy index (5x faster)
+    lzz = np.concatenate([xu(lH[..., :nx, :]), xu(lH[..., na:, :])], -2)
+    return xu(F[..., :nx, :]), np.ascontiguousarray(F[..., :nx, nx]), lzz, xu(lH[..., nx, :])
 
 
-def _q_blocks(Ft, lHt, V, xu, nx):
-    """One step's ``Q_zz`` (N, nx+nu, nx+nu) and ``q_z`` (N, nx+nu) over ``z = [x; u]`` in the
-    ``"blocks"`` order of :func:`riccati_sweep`, from ``F_t`` (N, na, nz), ``lH_t`` (N, nz, nz) over
-    ``[x; 1; u]`` and the value ``(V_xx, v_x)``; ``xu`` indexes ``[x; u]`` within ``[x; 1; u]``."""
-    c = np.ascontiguousarray  # the layout matters: a transposed operand changes BLAS's sums
-    Fz, f = c(Ft[:, :nx][:, :, xu]), c(Ft[:, :nx, nx])
-    lzz, lz = c(lHt[:, xu][:, :, xu]), c(lHt[:, nx, xu])
+def _step_blocks(Fz, f, lzz, lz, V, M):
+    """One step of :func:`riccati_sweep` in the ``"blocks"`` order, as :func:`_step_joint`, from one
+    step's operands of :func:`_blocks` and the value ``(V_xx, v_x)``: ``Q_zz = sym(l_zz + FᵀV_xx F)``,
+    ``q_z = l_z + FᵀV_xx f + Fᵀv_x``, ``K`` and ``k`` apart from ``L⁻ᵀL⁻¹``, ``V_xx = sym(Q_xx +
+    Q_uxᵀK)``, ``v_x = q_x + Q_uxᵀk``."""
+    nx = f.shape[-1]
+    na = nx + 1
     Vxx, vx = V
     FzT = np.swapaxes(Fz, -1, -2)
     FV = FzT @ Vxx
     Qzz = symmetrized(lzz + FV @ Fz)
     qz = lz + (FV @ f[..., None])[..., 0] + (FzT @ vx[..., None])[..., 0]
-    return Qzz, qz
+    Quu, Qux, Qu = Qzz[:, nx:, nx:], Qzz[:, nx:, :nx], qz[:, nx:]
+    inv, bad = cholesky_inverse(Quu)
+    K, k = -inv @ Qux, (-inv @ Qu[..., None])[..., 0]
+    M[:, na:, :nx], M[:, na:, nx] = K, k
+    QuxT = np.swapaxes(Qux, -1, -2)
+    V_next = (symmetrized(Qzz[:, :nx, :nx] + QuxT @ K), qz[:, :nx] + (QuxT @ k[..., None])[..., 0])
+    return Qu, Quu, bad, V_next
 
 
 def cholesky_inverse(Q):

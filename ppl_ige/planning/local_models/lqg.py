@@ -172,11 +172,14 @@ def lqg_backward(
     """
     T, nx, nu = dyn.horizon, dyn.nx, dyn.nu
     Pold = np.linalg.inv(old.cov)
-    M = np.zeros((T, nu, nx + nu))
-    M[:, :, :nx], M[:, :, nx:] = -old.K, np.eye(nu)
-    MP = np.swapaxes(M, -1, -2) @ Pold
-    Czz = C[:T] / eta + MP @ M                                     # l_t/η - log p_old: quadratic
-    cz = c[:T] / eta - (MP @ old.k[..., None])[..., 0]              # and linear terms
+    Czz, cz = np.empty((T, nx + nu, nx + nu)), np.empty((T, nx + nu))  # l_t/η - log p_old(u|x)
+    M = np.zeros((nu, nx + nu))
+    M[:, nx:] = np.eye(nu)
+    for t in range(T):  # 2-D products: the stacked ones give the same numbers 3x slower (T=30, nx=60, nu=24)
+        M[:, :nx] = -old.K[t]
+        MP = M.T @ Pold[t]
+        Czz[t] = C[t] / eta + MP @ M
+        cz[t] = c[t] / eta - MP @ old.k[t]
     lH = augmented_costs(Czz[:, :nx, :nx], Czz[:, nx:, :nx], Czz[:, nx:, nx:], cz[:, :nx], cz[:, nx:])
     lH[:, :nx, nx + 1:] = Czz[:, :nx, nx:]  # as computed: "blocks" symmetrizes Q_zz after the sum
     V = augmented_costs(C[T, :nx, :nx] / eta, None, None, c[T, :nx] / eta, None)
