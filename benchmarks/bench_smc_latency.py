@@ -13,7 +13,7 @@ own, to give their range):
 3. baselines in the same run: the figure this replaces, the same filter's whole-recording wall
    time divided by its frames; the offline discrete SMC (``ppl_ige.inference.smc``, 2,000
    particles, 16 targets) whole-run wall over frames and its recorded per-step times; and the
-   enumerated stream (``OnlineTimedPosterior``, 672 timing hypotheses) per-frame update.
+   enumerated stream (``OnlineTimedPosterior``, the scene's 2976 timing hypotheses) per-frame update.
 
     OPENBLAS_NUM_THREADS=1 python benchmarks/bench_smc_latency.py [--repeats 3] [--hz 30]
 """
@@ -123,7 +123,8 @@ def main(argv=None):
         yr = reach_recording(scene, timed, 120)
         update_times(scene, timed, yr[:5], 1)           # warm up (tables built)
         enum = [update_times(scene, timed, yr, 1) for _ in range(args.repeats)]
-        print("3c. enumerated stream (OnlineTimedPosterior, 672 hypotheses), one frame's update: "
+        n_hyp = timed.n_goals * timed.grid.n_durations * timed.grid.n_onsets
+        print(f"3c. enumerated stream (OnlineTimedPosterior, {n_hyp} hypotheses), one frame's update: "
               + spread(enum))
     lags, behind = [], []
     for _ in range(args.repeats):

@@ -1,8 +1,9 @@
 """Online at sensor speed: the timed goal posterior one frame at a time.
 
 1. Per-frame update time of :class:`ppl_ige.goals.timing.OnlineTimedPosterior` on the reaching
-   scene (16 targets x 6 durations x 7 onsets = 672 hypotheses): median and 99th percentile,
-   every frame seen, and with lost frames (own covariances from the first lost frame on).
+   scene (16 targets x 6 durations x 31 onsets = 2976 hypotheses): median and 99th percentile,
+   every frame seen, and with lost frames (own covariances from the first lost frame on); beside
+   it, in the same run, the baseline of the scene's earlier grid (onsets every 10 frames: 672).
 2. Start-to-ready time of ``ppl-ige reach --stream`` (process start to its "ready" line).
 3. A recorded reach replayed at 30 Hz through the pipe (a writer thread writes one row every
    33.3 ms): per frame the lag from the row's write to its JSON line, and whether any frame
@@ -126,11 +127,16 @@ def main(argv=None):
         y = reach_recording(scene, timed, args.frames)
         lost = y.copy()
         lost[[12, 13, 70]] = np.nan
-        update_times(scene, timed, y[:5], 1)  # warm up (tables built)
-        print("1. per-frame update, 672 hypotheses")
-        print("   all seen:              " + summary(update_times(scene, timed, y, args.repeats)))
-        print("   3 lost frames:         " + summary(update_times(scene, timed, lost, args.repeats)))
-        print("   fixed timing (lesion): " + summary(update_times(scene, timed, y, args.repeats, fixed=True)))
+        with ige.handlers.cache():
+            coarse = plan_timed(scene, scene.timing_grid(onset_step=10))
+        for label, plans in (("", timed), ("baseline, onsets every 10 frames: ", coarse)):
+            update_times(scene, plans, y[:5], 1)  # warm up (tables built)
+            n_hyp = plans.n_goals * plans.grid.n_durations * plans.grid.n_onsets
+            print(f"1. {label}per-frame update, {n_hyp} hypotheses")
+            print("   all seen:              " + summary(update_times(scene, plans, y, args.repeats)))
+            print("   3 lost frames:         " + summary(update_times(scene, plans, lost, args.repeats)))
+            lesion = update_times(scene, plans, y, args.repeats, fixed=True)
+            print("   fixed timing (lesion): " + summary(lesion))
 
     ready = [start_to_ready() for _ in range(args.repeats)]
     r = np.array([s for s, _ in ready])

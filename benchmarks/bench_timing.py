@@ -28,7 +28,8 @@ Parts (all by default; about 2 minutes on 2 slow shared cores):
   per model how many reaches settle before arrival and end on the true target.
 * ``cost``: wall time per frame (medians of ``--repeats``) of today's fast path and Pyro
   enumeration against the timed model's, on a 120-frame iLQG reach and a 250-frame minimum-jerk
-  recording; the one-off planning and filter-table times; the same for a finer grid.
+  recording; the one-off planning and filter-table times; the same for the coarser grid the scene
+  had before (onsets every 10 frames, 672 hypotheses), as a baseline in the same run.
 
 The hand starts at the scene's start pose (``scene.hand_start()``) in every reach.
 """
@@ -298,7 +299,7 @@ def cost(scene, repeats):
         assert len(y250) == 250, len(y250)
         grids = {}
         for name, grid in (("default", scene.timing_grid()),
-                           ("fine", scene.timing_grid(n_durations=7, onset_step=5))):
+                           ("coarse", scene.timing_grid(onset_step=10))):  # the grid before 2026-12-24
             timed = plan_timed(scene, grid)
             timed.tables(scene.sensor, scene.motion_noise, 250)
             grids[f"{name} {grid.n_durations}x{grid.n_onsets}"] = (grid, timed)

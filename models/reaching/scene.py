@@ -313,12 +313,19 @@ class ReachingScene(DiscreteGoals, JsonScene):
         p = np.full(N_TARGETS, 1.0 / N_TARGETS) if self.goal_prior is None else np.asarray(self.goal_prior)
         return torch.as_tensor(p, dtype=torch.float64)
 
-    def timing_grid(self, n_durations: int = 6, onset_step: int = 10):
+    def timing_grid(self, n_durations: int = 6, onset_step: int = 2):
         """The grid of movement durations and onsets of the timed model
         (:class:`ppl_ige.goals.timing.TimingGrid`): durations 0.35-1.6 s, onsets every
-        ``onset_step`` frames from 0 to 0.6 s, the duration prior log-normal around Fitts' law
-        (the scene's ``movement_time`` constants where it has them) for each target's distance
+        ``onset_step`` frames (20 ms) from 0 to 0.6 s, the duration prior log-normal around Fitts'
+        law (the scene's ``movement_time`` constants where it has them) for each target's distance
         from the hand's start.
+
+        Why 20 ms onsets: an onset off the grid by δ shifts a reach's phase by δ / D, and a reach
+        that looks ahead of its plan looks like a reach to a farther target on the same heading. At
+        the old 100 ms step (δ up to 50 ms, 14 % of a 0.35 s reach) fast reaches were read only
+        after the hand arrived in up to 11 of 16 (minimum-jerk reaches of 0.35-0.4 s); at 20 ms every
+        reach of 0.35-1.2 s settled before arrival on reaches the step was not chosen on
+        (``benchmarks/results_timing.md``, "Onset resolution"). The price: 31 onsets instead of 7.
         """
         from ppl_ige.goals.timing import FittsPrior, TimingGrid
 

@@ -73,7 +73,7 @@ def test_streamed_lines_equal_the_recordings_posterior(capsys, reach_file):
     done = run_piped(["reach", "--stream"], reach_file)
     assert done.returncode == 0, done.stderr
     assert ready_then(done.stderr) == []
-    assert "16 targets x 6 durations x 7 onsets" in done.stderr
+    assert "16 targets x 6 durations x 31 onsets" in done.stderr
     lines = stream_lines(done.stdout)
     assert main(["reach", "--observations", str(reach_file), "--json"]) == 0
     whole = json.loads(capsys.readouterr().out)
