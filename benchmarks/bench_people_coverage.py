@@ -24,6 +24,20 @@ resamples (subjects' counts weight the means, scenarios' counts weight the corre
   replaced by the crossed jackknife's, ``z -+ 1.96 sd_jack`` with ``sd_jack^2`` the sum over both
   factors of ``(n_f - 1) / n_f sum (z_(-j) - mean_f)^2`` (a normal-theory interval, no resampling).
 
+Beside them, two intervals for the same true r from an estimate corrected for the subjects'
+noise in people's summaries (Spearman's correction for attenuation,
+``ppl_ige.models.btom.people.attenuation``: ``r_c = r / sqrt(rel)``, the reliability ``rel`` of
+the summaries estimated from the subjects by the jackknife, recomputed in every replicate):
+
+* **corrected basic** (``correlation_with_people``'s ``ci_corrected``): the replicates' errors
+  about the bootstrap world's parameter, which is the observed r (the resampled subjects' population
+  is the sample, whose summary is people's), ``[z_c - (z_c*(0.975) - z), z_c - (z_c*(0.025) - z)]``;
+* **corrected BC**: percentiles ``Phi(2 z0 + z_alpha)`` of ``z_c*`` shifted by ``z_c - z``,
+  ``z0 = Phi^-1(fraction of z_c* below z)``.
+
+How the corrected interval is centred was chosen on other seeds (data sets ``[99, d]``, 200 x 300,
+``synthetic.coverage``); the figures here are seed 2027's data sets, as for the other intervals.
+
 ``--scenario-factor k`` repeats the simulation with k times each experiment's scenarios (the
 same subjects), to show whether the shortfall shrinks as the scenario factor grows. Coverage is
 printed with its Monte-Carlo standard error ``sqrt(p (1 - p) / datasets)``.
@@ -46,9 +60,10 @@ from ppl_ige.models.btom.people.against import (
     scenario_weights,
     weighted_pearson,
 )
+from ppl_ige.models.btom.people.attenuation import bootstrap_reliability, corrected_r
 from ppl_ige.models.btom.people.synthetic import noise_levels, synthetic_people, true_correlation
 
-METHODS = ("basic", "BC", "BCa", "studentized-z")
+METHODS = ("basic", "BC", "BCa", "studentized-z", "corrected basic", "corrected BC")
 LEVEL = 0.95
 
 
@@ -94,11 +109,26 @@ def intervals(z_hat: float, zs: np.ndarray, jack: list[np.ndarray]) -> dict:
     return {k: (float(np.tanh(lo)), float(np.tanh(hi))) for k, (lo, hi) in out.items()}
 
 
+def corrected_intervals(z_hat: float, zc_hat: float, zcs: np.ndarray) -> dict:
+    """The corrected estimate's two intervals (module docstring), as r: ``z_hat`` the observed
+    r's z (the bootstrap world's parameter), ``zc_hat`` the corrected estimate's, ``zcs`` its
+    replicates'."""
+    zcs = zcs[np.isfinite(zcs)]
+    alpha = (1 - LEVEL) / 2
+    q = norm.ppf([alpha, 1 - alpha])
+    shift = zc_hat - z_hat
+    out = {"corrected basic": (zc_hat - (np.percentile(zcs, 100 * (1 - alpha)) - z_hat),
+                               zc_hat - (np.percentile(zcs, 100 * alpha) - z_hat))}
+    frac = np.clip(np.mean(zcs < z_hat) + 0.5 * np.mean(zcs == z_hat), 0.5 / len(zcs), 1 - 0.5 / len(zcs))
+    out["corrected BC"] = tuple(np.percentile(zcs, 100 * norm.cdf(2 * norm.ppf(frac) + q)) + shift)
+    return {k: (float(np.tanh(lo)), float(np.tanh(hi))) for k, (lo, hi) in out.items()}
+
+
 def coverage(pool, params, n_subjects, n_scenarios, n_datasets, n_boot, experiment, quantity, seed=2027):
     """Per method the fraction of data sets whose interval holds the true r, misses below/above,
     median width; the truth and mean estimate (data set d as ``people_simulation.coverage``)."""
     truth = true_correlation(pool, params, experiment=experiment, quantity=quantity, seed=seed + 1)
-    cis, est = {k: [] for k in METHODS}, []
+    cis, est, est_c = {k: [] for k in METHODS}, [], []
     for d in range(n_datasets):
         rng = np.random.default_rng([seed, d])
         m = pool[rng.integers(0, len(pool), n_scenarios)]
@@ -107,9 +137,12 @@ def coverage(pool, params, n_subjects, n_scenarios, n_datasets, n_boot, experime
         z_hat = float(_z(weighted_pearson(point.ravel(), m.ravel())))
         zs = replicates(point, boot, m.ravel(), d)
         jack = jackknife(people.ratings[quantity], m, experiment, quantity)
-        for k, ci in intervals(z_hat, zs, jack).items():
+        rel, rel_boot = bootstrap_reliability(people, quantity, people.scenarios, n_boot, d)
+        zc_hat, zcs = _z(corrected_r(np.tanh(z_hat), rel)), _z(corrected_r(np.tanh(zs), rel_boot))
+        for k, ci in {**intervals(z_hat, zs, jack), **corrected_intervals(z_hat, zc_hat, zcs)}.items():
             cis[k].append(ci)
         est.append(np.tanh(z_hat))
+        est_c.append(float(corrected_r(np.tanh(z_hat), rel)))
     rows = {}
     for k, v in cis.items():
         lo, hi = np.array(v).T
@@ -117,7 +150,67 @@ def coverage(pool, params, n_subjects, n_scenarios, n_datasets, n_boot, experime
         rows[k] = {"coverage": p, "se": float(np.sqrt(p * (1 - p) / n_datasets)),
                    "below": float(np.mean(hi < truth)), "above": float(np.mean(lo > truth)),
                    "width": float(np.median(hi - lo))}
-    return truth, float(np.mean(est)), rows
+    return truth, float(np.mean(est)), float(np.nanmean(est_c)), rows
+
+
+def mixed_model_reliability(ratings) -> float:
+    """The reliability of the cells' mean ratings from a linear mixed model's variance components
+    (statsmodels MixedLM, REML; random intercepts of subject and of cell, crossed, in one group):
+    ``var_cell / (var_cell + var_residual / n)``, n the mean number of answers per cell.
+
+    :param ratings: (n, S, K), NaN missing."""
+    import pandas as pd
+    import statsmodels.formula.api as smf
+
+    n, cells = len(ratings), ratings[0].size
+    flat = ratings.reshape(n, cells)
+    subject, cell = np.nonzero(np.isfinite(flat))
+    frame = pd.DataFrame({"y": flat[subject, cell], "subject": subject, "cell": cell, "one": 1})
+    fit = smf.mixedlm("y ~ 1", frame, groups="one", re_formula="0",
+                      vc_formula={"subject": "0 + C(subject)", "cell": "0 + C(cell)"}).fit(reml=True)
+    var = dict(zip(fit.model.exog_vc.names, fit.vcomp))
+    per_cell = len(frame) / cells
+    return float(var["cell"] / (var["cell"] + fit.scale / per_cell))
+
+
+def reliability_part(data_dir):
+    """The reliability of people's summaries in the real data by three methods, and BToM's r at
+    the authors' beta beside the corrected estimate (1000 crossed resamples, seed 0)."""
+    from ppl_ige.models.btom.data import load_exp1, load_exp2, load_people
+    from ppl_ige.models.btom.people.against import (
+        analysed_scenarios,
+        correlation_with_people,
+        exp2_in_release_order,
+    )
+    from ppl_ige.models.btom.people.attenuation import split_half_reliability
+    from ppl_ige.models.btom.people.comparison import DEFAULT_BETA
+
+    print("\n| quantity | subjects x scenarios | reliability: jackknife | split-half, Spearman-Brown (mean, "
+          "range over 1000 splits) | MixedLM variance components | BToM r [95% basic CI] | corrected r "
+          "[95% corrected basic CI] |")
+    print("|---|---|---|---|---|---|---|")
+    for experiment, load in ((1, load_exp1), (2, load_exp2)):
+        data, people = load(data_dir), load_people(experiment, data_dir)
+        predictions = data.reference_predictions("btom", DEFAULT_BETA[experiment])
+        scenarios = analysed_scenarios(people)
+        for q in people.ratings:
+            model = (exp2_in_release_order(predictions, data.stimuli) if experiment == 2
+                     else np.asarray(predictions[q]))
+            t0, c0 = time.perf_counter(), time.process_time()
+            out = correlation_with_people(model, people, q, scenarios, n_boot=1000, seed=0)
+            half = split_half_reliability(people, q, scenarios, splits=1000, seed=0)
+            mixed = "-"
+            if experiment == 1 and q == "desire":
+                index = {s: j for j, s in enumerate(people.scenarios)}
+                mixed = f"{mixed_model_reliability(people.ratings[q][:, [index[s] for s in scenarios]]):.3f}"
+            lo, hi = out["ci"]
+            clo, chi = out["ci_corrected"]
+            print(f"| Exp. {experiment} {q} | {len(people.subjects)} x {len(scenarios)} "
+                  f"| {out['reliability']:.3f} "
+                  f"| {half['reliability']:.3f} ({half['range'][0]:.3f}-{half['range'][1]:.3f}) | {mixed} "
+                  f"| {out['r']:.3f} [{lo:.3f}, {hi:.3f}] | {out['r_corrected']:.3f} [{clo:.3f}, {chi:.3f}] |"
+                  f"  <!-- {time.perf_counter() - t0:.1f} s wall, {time.process_time() - c0:.1f} s CPU -->",
+                  flush=True)
 
 
 def main():
@@ -125,28 +218,35 @@ def main():
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--data", help="BToM data directory (default: as ppl-ige finds it)")
+    ap.add_argument("--part", choices=("coverage", "reliability"), action="append", default=None,
+                    help="what to run (repeatable; default coverage)")
     ap.add_argument("--datasets", type=int, default=1000)
     ap.add_argument("--boot", type=int, default=1000)
     ap.add_argument("--scenario-factor", type=int, action="append", default=None,
                     help="scenarios per data set as a multiple of the experiment's (repeatable; default 1)")
     args = ap.parse_args()
     factors = args.scenario_factor or [1]
+    parts = args.part or ["coverage"]
     print(f"{datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d %H:%M} UTC, load average "
           f"{' '.join(f'{x:.1f}' for x in os.getloadavg())}; {args.datasets} data sets, "
           f"{args.boot} resamples\n")
-    print("| design | subjects x scenarios | true r | mean r | interval | coverage +- MC se | misses below / "
-          "above | median width |")
+    if "reliability" in parts:
+        reliability_part(args.data)
+    if "coverage" not in parts:
+        return
+    print("\n| design | subjects x scenarios | true r | mean r / corrected | interval | coverage +- MC se "
+          "| misses below / above | median width |")
     print("|---|---|---|---|---|---|---|---|")
     for label, experiment, quantity, m, ratings in _designs(args.data):
         params = noise_levels(ratings, m)
         for f in factors:
-            t0 = time.perf_counter()
-            truth, mean_r, rows = coverage(m, params, len(ratings), f * len(m), args.datasets, args.boot,
-                                           experiment, quantity)
-            wall = time.perf_counter() - t0
+            t0, c0 = time.perf_counter(), time.process_time()
+            truth, mean_r, mean_c, rows = coverage(m, params, len(ratings), f * len(m), args.datasets,
+                                                   args.boot, experiment, quantity)
+            wall, cpu = time.perf_counter() - t0, time.process_time() - c0
             for i, (k, row) in enumerate(rows.items()):
-                head = (f"| {label} ({wall:.0f} s) | {len(ratings)} x {f * len(m)} | {truth:.3f} | "
-                        f"{mean_r:.3f}" if i == 0 else "| | | |")
+                head = (f"| {label} ({wall:.0f} s wall, {cpu:.0f} s CPU) | {len(ratings)} x {f * len(m)} "
+                        f"| {truth:.3f} | {mean_r:.3f} / {mean_c:.3f}" if i == 0 else "| | | |")
                 print(f"{head} | {k} | {row['coverage']:.3f} +- {row['se']:.3f} | {row['below']:.3f} / "
                       f"{row['above']:.3f} | {row['width']:.3f} |", flush=True)
 

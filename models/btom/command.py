@@ -201,6 +201,35 @@ def _run_exp1(args, beta: float) -> int:
     return 0
 
 
+def _with_corrected(out: dict, comparison, n_boot: int, seed: int) -> dict:
+    """``out`` with, per model and quantity, keys added beside ``r`` and ``ci`` (which stay the
+    paper's r with these subjects' summary): ``reliability`` of people's summary, ``r_corrected``
+    (the correlation with the population's summary, corrected for the subjects' noise) and its
+    ``ci_corrected`` from the same resamples (:mod:`.people.attenuation`)."""
+    from ppl_ige.models.btom.people.against import correlation_with_people
+    from ppl_ige.models.btom.people.attenuation import bootstrap_reliability
+
+    people, scenarios = comparison.people, list(comparison.scenarios)
+    for q in comparison.quantities:
+        rel = bootstrap_reliability(people, q, scenarios, n_boot, seed)
+        summaries = (comparison.people_means[q], comparison.people_boot[q])
+        for model, rows in comparison.predictions.items():
+            fit = correlation_with_people(dict(zip(scenarios, rows[q])), people, q, scenarios, n_boot=n_boot,
+                                          seed=seed, summaries=summaries, reliability=rel)
+            ci = fit["ci_corrected"]
+            out["models"][model][q].update(reliability=_finite(fit["reliability"]),
+                                           r_corrected=_finite(fit["r_corrected"]),
+                                           ci_corrected=None if ci is None else [_finite(v) for v in ci])
+    return out
+
+
+def _finite(value) -> float | None:
+    """A float for the JSON, None (null) where it is not finite (a reliability not positive, too
+    few subjects): the corrected keys never make the command fail."""
+    value = float(value)
+    return value if math.isfinite(value) else None
+
+
 def _run_compare(args, beta: float) -> int:
     from ppl_ige.models.btom import data as btom_data
     from ppl_ige.models.btom.people.comparison import compare_with_people
@@ -232,7 +261,7 @@ def _run_compare(args, beta: float) -> int:
         save_figure(plot_group_bars, bars, comparison, models=("btom", "true-belief", "no-cost"))
         saved = [args.plot, bars]
     if args.json:
-        print_json(comparison.to_json())
+        print_json(_with_corrected(comparison.to_json(), comparison, args.boot, args.seed))
         return 0
     print(f"Experiment {args.experiment}: models against {len(people.subjects)} people's judgments, "
           f"{len(comparison.scenarios)} scenarios, {args.boot} bootstrap resamples of subjects and scenarios")

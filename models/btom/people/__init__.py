@@ -1,5 +1,6 @@
 """The models held against people's judgments (Baker et al. 2017's measure and more):
 :mod:`~ppl_ige.models.btom.people.against` (people's summary, r, the crossed bootstrap),
+:mod:`~ppl_ige.models.btom.people.attenuation` (r corrected for the subjects' noise in people's summary),
 :mod:`~ppl_ige.models.btom.people.cv` (beta chosen on other subjects),
 :mod:`~ppl_ige.models.btom.people.comparison` (every model against people, what ``--compare-people`` runs),
 :mod:`~ppl_ige.models.btom.people.synthetic` (simulated people where the true r is known),

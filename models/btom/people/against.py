@@ -25,6 +25,14 @@ the basic interval reflects that shift back, the percentile interval keeps it. B
 BCa because BCa's acceleration needs a jackknife, which has no standard form for a crossed
 two-factor design; on z because r is bounded and skewed. :mod:`.people.synthetic` checks the
 coverage where the true r is known (benchmarks/bench_people.py, RESULTS.md).
+
+The r above is the correlation with the summary of the subjects who took part; with 16 subjects
+that summary carries their noise and r sits below the correlation with the population's summary
+(infinitely many subjects), for which the basic interval is meant (it reflects the shift back).
+:func:`correlation_with_people` reports beside r an estimate of the population's r corrected for
+that noise (Spearman's correction for attenuation, :mod:`.people.attenuation`), with the same
+crossed bootstrap's interval of the corrected statistic (benchmarks/bench_people_coverage.py
+checks both intervals' coverage of the population's r).
 """
 
 from __future__ import annotations
@@ -227,26 +235,49 @@ def _resampled_r(point, boot, n_boot: int, seed: int, resample, predicted: np.nd
     return out
 
 
-def _interval(estimate: float, values: np.ndarray, method: str) -> tuple[float, float] | None:
-    """The 95% interval from resampled values (NaN replicates dropped): :data:`CI_METHODS`."""
+def _interval(estimate: float, values: np.ndarray, method: str, centre: float | None = None):
+    """The 95% interval from resampled values (NaN replicates dropped): :data:`CI_METHODS`.
+
+    ``centre`` is the parameter of the bootstrap's world, the value the resamples estimate (None:
+    ``estimate``, a plug-in statistic's). The resamples' errors ``values - centre`` stand for the
+    estimate's: basic ``[z_hat - (z*_(0.975) - z_c), z_hat - (z*_(0.025) - z_c)]`` on Fisher's z
+    (``2 z_hat - z*`` when ``centre`` is the estimate), percentile ``estimate + (q* - centre)``.
+    :returns: (lo, hi), or None where no replicate is finite.
+    """
     values = values[np.isfinite(values)]
     if len(values) == 0:
         return None
+    centre = estimate if centre is None else centre
     alpha = (1 - LEVEL) / 2
     if method == "percentile":
-        lo, hi = np.percentile(values, [100 * alpha, 100 * (1 - alpha)])
+        lo, hi = np.percentile(values, [100 * alpha, 100 * (1 - alpha)]) + (estimate - centre)
         return float(lo), float(hi)
-    z_hat = np.arctanh(np.clip(estimate, -1 + 1e-12, 1 - 1e-12))
+    z_hat, z_c = np.arctanh(np.clip([estimate, centre], -1 + 1e-12, 1 - 1e-12))
     z_lo, z_hi = np.percentile(np.arctanh(np.clip(values, -1 + 1e-12, 1 - 1e-12)),
                                [100 * alpha, 100 * (1 - alpha)])
-    return float(np.tanh(2 * z_hat - z_hi)), float(np.tanh(2 * z_hat - z_lo))
+    return float(np.tanh(z_hat - (z_hi - z_c))), float(np.tanh(z_hat - (z_lo - z_c)))
 
 
 def correlation_with_people(model, people: People, quantity: str, scenarios: Sequence[int] | None = None, *,
                             n_boot: int = 1000, seed: int = 0, summaries=None, resample=RESAMPLED,
-                            method: str = "basic") -> dict:
+                            method: str = "basic", reliability=None) -> dict:
     """Pearson r between a model and people's mean ratings (Baker et al. 2017), with a bootstrap
-    interval over subjects and scenarios (module docstring).
+    interval over subjects and scenarios (module docstring); beside it, the correlation with the
+    population's summary corrected for the subjects' noise in people's summaries (Spearman's
+    correction, :mod:`.people.attenuation`) with its interval from the same replicates.
+
+    What each number is for: ``r`` is the paper's statistic, the correlation with *these*
+    subjects' summary, an estimate of the correlation with the population's summary (infinitely
+    many subjects, the true r of :mod:`.people.synthetic`) attenuated by the subjects' noise.
+    ``ci`` is a 95% interval for that population's r: the basic interval reflects the resamples'
+    second dose of subject noise back past ``r``, so it is not centred on ``r`` (its coverage of
+    the population's r: benchmarks/results_people_coverage.md). ``r_corrected`` estimates the
+    population's r itself, and ``ci_corrected`` is a 95% interval for it from the corrected
+    statistic: the same ``method`` on the replicates of ``r / sqrt(reliability)``, each with its
+    own reliability. In
+    the bootstrap's world the population of subjects is the sample, whose summary with infinitely
+    many draws is people's summary itself: the corrected replicates estimate ``r``, not
+    ``r_corrected``, so their errors are taken about ``r`` (``centre`` of :func:`_interval`).
 
     :param model: the model's predictions, (len(people.scenarios), options) in people's scenario
         order, or a mapping scenario number -> (options,).
@@ -259,20 +290,33 @@ def correlation_with_people(model, people: People, quantity: str, scenarios: Seq
         seed, computed once by a caller comparing several models (None: computed here).
     :param resample: the factors resampled, a subset of :data:`RESAMPLED` (default both).
     :param method: the interval, one of :data:`CI_METHODS` (default ``basic``).
-    :returns: ``{"r", "ci": (lo, hi) or None, "n", "boot_rank"}``: r over the len(scenarios) x
-        options values, its 95% interval, the number of values compared, and the fraction of
-        resampled r below r (None without resamples).
+    :param reliability: :func:`.people.attenuation.bootstrap_reliability` of these people,
+        quantity, scenarios, n_boot, seed and resample, computed once by a caller comparing
+        several models (None: computed here).
+    :returns: ``{"r", "ci": (lo, hi) or None, "n", "boot_rank", "reliability", "r_corrected",
+        "ci_corrected": (lo, hi) or None}``: r over the len(scenarios) x options values, its 95%
+        interval, the number of values compared, the fraction of resampled r below r (None without
+        resamples), the reliability of people's summary, r corrected by it (NaN where the
+        reliability is not positive; it may exceed 1) and that estimate's 95% interval.
     """
+    from .attenuation import bootstrap_reliability, corrected_r
+
     resample = _check_options(resample, method)
     chosen = _scenarios(people, scenarios)
     predicted = _model_rows(model, people, chosen).ravel()
     point, boot = summaries or bootstrap_summaries(people, quantity, chosen, n_boot, seed)
     r = float(weighted_pearson(point.ravel(), predicted))
-    out = {"r": r, "ci": None, "n": int(predicted.size), "boot_rank": None}
+    rel, rel_boot = reliability or bootstrap_reliability(people, quantity, chosen, n_boot, seed, resample)
+    r_c = float(corrected_r(r, rel))
+    out = {"r": r, "ci": None, "n": int(predicted.size), "boot_rank": None, "reliability": rel,
+           "r_corrected": r_c, "ci_corrected": None}
     if n_boot == 0:
         return out
     rs = _resampled_r(point, boot, n_boot, seed, resample, predicted[None])[:, 0]
     out["ci"] = _interval(r, rs, method)
+    if np.isfinite(r_c):
+        # the bootstrap's world: its subjects' summary is people's summary, so its r is r itself
+        out["ci_corrected"] = _interval(r_c, corrected_r(rs, rel_boot), method, centre=r)
     finite = rs[np.isfinite(rs)]
     out["boot_rank"] = float(np.mean(finite < r)) if len(finite) else None
     return out

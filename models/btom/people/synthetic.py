@@ -17,6 +17,11 @@ for a normalized quantity it is Monte Carlo over ``n_mc`` scenarios.
 
 :func:`noise_levels` estimates the parameters from real ratings by moments (a realistic regime,
 not a fit); :func:`coverage` draws data sets and counts how often each interval holds the truth.
+
+The truth is the correlation with the population's summary, not with a finite sample of
+subjects' summary: the observed r (the paper's quantity) estimates it attenuated by the subjects'
+noise, the corrected r of :mod:`.people.attenuation` estimates it directly; both intervals of
+:func:`.people.against.correlation_with_people` (``ci`` and ``ci_corrected``) are scored against it.
 """
 
 from __future__ import annotations
@@ -33,15 +38,21 @@ from .against import (
     correlation_with_people,
     weighted_pearson,
 )
+from .attenuation import bootstrap_reliability
 
-__all__ = ["RatingModel", "noise_levels", "synthetic_people", "true_correlation", "coverage", "INTERVALS"]
+__all__ = ["RatingModel", "noise_levels", "synthetic_people", "true_correlation", "coverage", "INTERVALS",
+           "CORRECTED"]
 
 INTERVALS = {"two-way basic": (("subjects", "scenarios"), "basic"),
              "two-way percentile": (("subjects", "scenarios"), "percentile"),
              "subjects basic": (("subjects",), "basic"),
-             "subjects percentile": (("subjects",), "percentile")}
+             "subjects percentile": (("subjects",), "percentile"),
+             "two-way corrected basic": (("subjects", "scenarios"), "basic")}
 """The intervals compared: name -> (resampled factors, method). "two-way basic" is the default of
-:func:`.people.against.correlation_with_people`; "subjects percentile" the method before issue 27."""
+:func:`.people.against.correlation_with_people`'s ``ci``; "subjects percentile" the method before
+issue 27; the names in :data:`CORRECTED` read its ``ci_corrected`` instead (the interval of the
+estimate corrected for the subjects' noise, :mod:`.people.attenuation`)."""
+CORRECTED = frozenset({"two-way corrected basic"})
 
 
 @dataclass(frozen=True)
@@ -132,8 +143,9 @@ def coverage(pool: np.ndarray, params: RatingModel, *, n_subjects: int, n_scenar
     (``numpy.random.default_rng([seed, d])``); every interval of ``intervals`` (names of
     :data:`INTERVALS`) uses the same ``n_boot`` resamples (seed d).
 
-    :returns: ``{"truth", "mean_r", "intervals": {name: {"coverage", "low", "high", "width"}}}``:
-        the true r (:func:`true_correlation` unless given), the mean estimate, and per interval
+    :returns: ``{"truth", "mean_r", "mean_r_corrected", "n_datasets", "intervals": {name:
+        {"coverage", "low", "high", "width"}}}``: the true r (:func:`true_correlation` unless
+        given), the mean observed and corrected (:mod:`.people.attenuation`) estimates, and per interval
         the fraction covering, missing below (interval under the truth) and above, and the median
         width.
     """
@@ -141,23 +153,29 @@ def coverage(pool: np.ndarray, params: RatingModel, *, n_subjects: int, n_scenar
     if truth is None:
         truth = true_correlation(pool, params, experiment=experiment, quantity=quantity, seed=seed + 1)
     hits = {name: [] for name in intervals}
-    estimates = []
+    estimates, corrected = [], []
     for d in range(n_datasets):
         rng = np.random.default_rng([seed, d])
         m = pool[rng.integers(0, len(pool), n_scenarios)]
         people = synthetic_people(m, params, n_subjects, rng, experiment=experiment, quantity=quantity)
         summaries = bootstrap_summaries(people, quantity, people.scenarios, n_boot, d)
+        reliabilities = {}
         for name in intervals:
             resample, method = INTERVALS[name]
+            if resample not in reliabilities:
+                reliabilities[resample] = bootstrap_reliability(people, quantity, people.scenarios, n_boot, d,
+                                                                resample)
             out = correlation_with_people(m, people, quantity, people.scenarios, n_boot=n_boot, seed=d,
-                                          summaries=summaries, resample=resample, method=method)
-            hits[name].append(out["ci"])
+                                          summaries=summaries, resample=resample, method=method,
+                                          reliability=reliabilities[resample])
+            hits[name].append(out["ci_corrected" if name in CORRECTED else "ci"])
         estimates.append(out["r"])
+        corrected.append(out["r_corrected"])
     result = {}
     for name, cis in hits.items():
-        lo, hi = np.array(cis).T
+        lo, hi = np.array([(np.nan, np.nan) if ci is None else ci for ci in cis]).T
         result[name] = {"coverage": float(np.mean((lo <= truth) & (truth <= hi))),
                         "low": float(np.mean(hi < truth)), "high": float(np.mean(lo > truth)),
                         "width": float(np.median(hi - lo))}
-    return {"truth": float(truth), "mean_r": float(np.mean(estimates)), "n_datasets": n_datasets,
-            "intervals": result}
+    return {"truth": float(truth), "mean_r": float(np.mean(estimates)),
+            "mean_r_corrected": float(np.nanmean(corrected)), "n_datasets": n_datasets, "intervals": result}

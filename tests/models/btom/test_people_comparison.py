@@ -166,6 +166,7 @@ def test_a_labs_own_csv_is_compared(converted, tmp_path, capsys, plans):
     assert out["n_subjects"] == 3 and out["n_scenarios"] == 19
     assert out["models"]["btom"]["world"]["r"] == pytest.approx(1.0, abs=1e-9)
     assert out["models"]["btom"]["world"]["ci"] == pytest.approx([1.0, 1.0], abs=1e-9)
+    assert out["models"]["btom"]["world"]["reliability"] == pytest.approx(1.0, abs=1e-9)  # no noise
 
 
 def test_the_json_and_the_plots(converted, tmp_path, capsys):
@@ -178,10 +179,17 @@ def test_the_json_and_the_plots(converted, tmp_path, capsys):
     assert list(out["models"]) == ["btom", "true-belief", "no-cost", "motion-heuristic"]
     for name, row in out["models"].items():
         assert set(row) == {"world", "beta"}
-        assert set(row["world"]) == {"r", "ci", "best_beta", "best_beta_ci", "held_out"}
+        assert set(row["world"]) == {"r", "ci", "best_beta", "best_beta_ci", "held_out",
+                                     "reliability", "r_corrected", "ci_corrected"}
         assert set(row["world"]["held_out"]) == {"subjects", "scenarios", "both"}
         lo, hi = row["world"]["ci"]
         assert -1 <= lo <= hi <= 1
+        # the corrected estimate beside r (issue 27): 176 subjects leave little noise (0.991 measured)
+        world = row["world"]
+        assert 0.98 < world["reliability"] < 1
+        assert world["r_corrected"] == pytest.approx(world["r"] / world["reliability"] ** 0.5)
+        lo, hi = world["ci_corrected"]
+        assert -1 <= lo <= world["r_corrected"] <= hi <= 1
         if name == "motion-heuristic":
             assert row["beta"] is None and row["world"]["best_beta"] is None
         else:
