@@ -77,6 +77,30 @@ def test_a_long_recording_of_a_fast_reach_is_read_and_understood_sooner(capsys, 
     assert settle["free"] < settle["fixed"] and settle["fixed"] > arrival + 20  # the lesion lags the hand
 
 
+def test_fast_reaches_that_start_between_onset_cells_are_read_before_the_hand_arrives():
+    """Issue 26: a 0.35 s reach starting 50 ms in, between the old 100 ms onset cells, looked like a
+    reach to a farther target until the hand arrived. With the scene's 20 ms onsets every one of 6
+    targets settles before arrival; the old grid, same reaches, settles fewer than 4 of them
+    (measured 1 of 6; benchmarks/results_timing.md section 0 for the sets and the choice)."""
+    scene = R.ReachingScene.default()
+    goals = (1, 4, 6, 9, 12, 14)
+    settled = {}
+    with ige.handlers.cache():
+        for step in (2, 10):
+            timed = plan_timed(scene, scene.timing_grid(onset_step=step))
+            n = 0
+            for g in goals:
+                y, arrival = minimum_jerk_reach(scene.hand_start(), scene.targets[g], 0.35, 0.05, 0.5,
+                                                scene.body.dt, 0.008, seed=200 + g)
+                p = timed_posterior(scene, y, timed).goal.numpy()
+                assert p[-1].argmax() == g
+                wrong = np.flatnonzero(p.argmax(-1) != g)
+                n += int((wrong[-1] + 1 if len(wrong) else 0) < arrival)
+            settled[step] = n
+    assert scene.timing_grid().onsets[:3] == (0, 2, 4)
+    assert settled[2] == len(goals) and settled[10] < 4, settled
+
+
 def test_park_reports_the_duration_of_the_drive(capsys):
     out = run_json(capsys, "park", "--spot", "4", "--duration", "6", "--seed", "2")
     t = out["timing"]
