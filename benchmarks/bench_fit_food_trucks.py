@@ -10,7 +10,9 @@ included), CPU seconds, ``repeats`` times; ``svi``: the table and SVI group fit 
 subjects x 73 analysed scenarios, ``repeats`` seeds; ``nuts``: NUTS (2 chains) on the same;
 ``compare``: ``fit_food_trucks`` by SVI: PSIS-LOO of every model, 4-fold CV over subjects and
 over scenarios. Held-out figures are on folds disjoint from the fits; nothing was tuned on them
-(the priors, SVI steps and table nodes were set before any held-out number was computed).
+(the priors and SVI steps were set before any held-out number was computed; the table's lower
+end was moved from beta 0.1 to 0.001 after a NUTS diagnostic on the full Experiment 1 data, not
+after a held-out figure).
 """
 
 from __future__ import annotations

@@ -17,6 +17,7 @@ heuristic, :class:`.table.FixedPredictions`) has no β sites.
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from dataclasses import dataclass, field
@@ -30,14 +31,36 @@ from .ratings import Ratings
 __all__ = ["ratings_model", "derived", "log_likelihood", "Fit", "fit_svi", "fit_nuts", "latent_sites"]
 
 
-def latent_sites(table) -> tuple[str, ...]:
-    """The model's sample sites, in order."""
+def latent_sites(table, amplitude: bool = False) -> tuple[str, ...]:
+    """The model's sample sites, in order (``amplitude``: "scale_amp" in place of "scale_z")."""
     beta = ("beta_mu", "beta_sd", "beta_z") if table.uses_beta else ()
-    return beta + ("cut0", "log_gaps", "offset_sd", "scale_mu", "scale_sd", "offset_z", "scale_z")
+    last = "scale_amp" if amplitude and table.uses_beta else "scale_z"
+    return beta + ("cut0", "log_gaps", "offset_sd", "scale_mu", "scale_sd", "offset_z", last)
 
 
-def ratings_model(ratings: Ratings, table, centre: torch.Tensor, spread: torch.Tensor):
-    """The generative model (module docstring); observes ``ratings.y``."""
+def amplitude_shift(values: dict, table, centre: torch.Tensor, spread: torch.Tensor,
+                    quantities) -> torch.Tensor:
+    """log r_q(β_i) / σ_{b,q}, (..., n, Q): r_q(β) = sqrt(mean over q's columns of m_q(β)^2), the
+    size of the centred predictions, which tends to 0 like β as β -> 0 (centre is the uniform
+    observer's prediction), so that b r_q(β) is what a subject's ratings identify at any β."""
+    log_beta = values["beta_mu"][..., None] + values["beta_sd"][..., None] * values["beta_z"]
+    m = (table(log_beta) - centre) / spread                                          # (..., n, C)
+    q_of_column = torch.tensor([quantities.index(q) for q, _, _ in table.columns])
+    r = torch.stack([m[..., q_of_column == k].square().mean(-1).sqrt() for k in range(len(quantities))], -1)
+    return r.log() / values["scale_sd"][..., None, :]
+
+
+def ratings_model(ratings: Ratings, table, centre: torch.Tensor, spread: torch.Tensor,
+                  amplitude: bool = False):
+    """The generative model (module docstring); observes ``ratings.y``.
+
+    :param amplitude: sample v' = v + log r(β) / σ_b ("scale_amp", a subject's log amplitude
+        b r(β) in units of σ_b) in place of v ("scale_z"), v' ~ N(log r(β) / σ_b, 1): the same
+        model (v = v' - log r(β) / σ_b is still N(0, 1) given β), but the ridge b β ≈ const that
+        a small β opens (the predictions are linear in β there, so only b β is identified) runs
+        along β at fixed v'. Its SVI fit finds that ridge where the standard one does not; NUTS's
+        chains split between modes all the same (benchmarks/results_fit_food_trucks.md).
+    """
     n, Q, L = len(ratings.subjects), len(ratings.quantities), ratings.n_levels
     f64 = lambda v: torch.tensor(v, dtype=torch.float64)
     values = {}
@@ -55,7 +78,12 @@ def ratings_model(ratings: Ratings, table, centre: torch.Tensor, spread: torch.T
             values["beta_z"] = pyro.sample("beta_z", dist.Normal(f64(0.0), f64(1.0)))
         standard = dist.Normal(f64(0.0), f64(1.0)).expand([n, Q]).to_event(1)
         values["offset_z"] = pyro.sample("offset_z", standard)
-        values["scale_z"] = pyro.sample("scale_z", dist.Normal(f64(0.0), f64(1.0)).expand([n, Q]).to_event(1))
+        if amplitude and table.uses_beta:
+            shift = amplitude_shift(values, table, centre, spread, ratings.quantities)
+            amp = pyro.sample("scale_amp", dist.Normal(shift, f64(1.0)).to_event(1))
+            values["scale_z"] = amp - shift
+        else:
+            values["scale_z"] = pyro.sample("scale_z", standard)
     eta, cut = _linear_predictor(values, ratings, table, centre, spread)
     with pyro.plate("ratings", ratings.n):
         pyro.sample("y", dist.OrderedLogistic(eta, cut), obs=ratings.y)
@@ -128,14 +156,26 @@ def _model_args(ratings: Ratings, table):
     return ratings, table, centre, spread
 
 
+def _standard(values: dict, ratings: Ratings, table) -> dict:
+    """The sites' values with "scale_amp" (``amplitude=True``) turned back into "scale_z"."""
+    if "scale_amp" not in values:
+        return values
+    centre, spread = ratings.centre_spread()
+    out = dict(values)
+    out["scale_z"] = out.pop("scale_amp") - amplitude_shift(out, table, centre, spread, ratings.quantities)
+    return out
+
+
 def fit_svi(ratings: Ratings, table, *, steps: int = 2000, lr: float = 0.02, draws: int = 1000,
-            seed: int = 0, progress: bool = False, guide: str | None = None) -> Fit:
+            seed: int = 0, progress: bool = False, guide: str | None = None, amplitude: bool = False) -> Fit:
     """Stochastic variational inference (``pyro.infer.SVI``, ``Trace_ELBO``, Adam with a
     decaying rate) with a multivariate normal guide (``AutoMultivariateNormal``; ``AutoNormal``
     above 400 latent dimensions, e.g. Experiment 2's 176 subjects).
 
     :param steps: optimization steps; ``draws``: posterior draws taken from the guide.
     :param guide: "mvn" or "normal" (default: by the latent dimension).
+    :param amplitude: fit :func:`ratings_model` with ``amplitude`` (the draws are returned in
+        the standard sites all the same).
     """
     from pyro.infer import SVI, Trace_ELBO
     from pyro.infer.autoguide import AutoMultivariateNormal, AutoNormal, init_to_median
@@ -149,34 +189,40 @@ def fit_svi(ratings: Ratings, table, *, steps: int = 2000, lr: float = 0.02, dra
     n_latent = (len(ratings.subjects) * (1 + 2 * len(ratings.quantities))
                 + len(ratings.quantities) * (ratings.n_levels + 2))
     guide = guide or ("mvn" if n_latent <= 400 else "normal")
-    auto = (AutoMultivariateNormal if guide == "mvn" else AutoNormal)(ratings_model,
+    model = functools.partial(ratings_model, amplitude=amplitude)
+    auto = (AutoMultivariateNormal if guide == "mvn" else AutoNormal)(model,
                                                                      init_loc_fn=init_to_median(num_samples=15))
     optim = pyro.optim.ClippedAdam({"lr": lr, "lrd": 0.1 ** (1.0 / steps)})
-    svi = SVI(ratings_model, auto, optim, Trace_ELBO())
+    svi = SVI(model, auto, optim, Trace_ELBO())
     t0 = time.perf_counter()
     losses = []
     for _ in tqdm(range(steps), desc="SVI", disable=not progress, leave=False):
         losses.append(svi.step(*args))
     with torch.no_grad():
         samples = [auto(*args) for _ in range(draws)]
-    out = {k: torch.stack([s[k] for s in samples])[None] for k in latent_sites(table)}
+        out = _standard({k: torch.stack([s[k] for s in samples]) for k in latent_sites(table, amplitude)},
+                        ratings, table)
+    out = {k: out[k][None] for k in latent_sites(table)}
     tail = losses[-max(1, steps // 10):]
     return Fit("svi", out, table.uses_beta, {"elbo_final": -float(sum(tail) / len(tail)), "steps": steps,
-                                             "guide": guide}, time.perf_counter() - t0, guide=auto)
+                                             "guide": guide, "amplitude": amplitude},
+               time.perf_counter() - t0, guide=auto)
 
 
 def fit_nuts(ratings: Ratings, table, *, warmup: int = 300, samples: int = 500, chains: int = 2,
              seed: int = 0,
              progress: bool = False, init: Fit | None = None, target_accept: float = 0.85,
-             svi_steps: int = 1500) -> Fit:
+             svi_steps: int = 1500, amplitude: bool = False) -> Fit:
     """The No-U-Turn sampler (``pyro.infer.NUTS``, ``MCMC``) on the model preconditioned by an
     SVI fit's multivariate normal guide (``NeuTraReparam``, Hoffman et al. 2019: the sampler
     moves in the guide's whitened coordinates, where the posterior is close to a standard
     normal, so warm-up finds a large step size at once). ``chains`` chains run one after
     another, each from its own seed and a draw of the guide.
 
-    :param init: the SVI fit (with an "mvn" guide) to precondition with; None fits one with
-        ``svi_steps`` steps.
+    :param init: the SVI fit (with an "mvn" guide, of the same ``amplitude``) to precondition
+        with; None (or another kind) fits one with ``svi_steps`` steps.
+    :param amplitude: sample :func:`ratings_model` with ``amplitude`` (draws returned in the
+        standard sites).
     :returns: the draws with R-hat, bulk ESS (ArviZ: rank-normalized split R-hat) and the
         number of divergent transitions after warm-up.
     """
@@ -186,22 +232,26 @@ def fit_nuts(ratings: Ratings, table, *, warmup: int = 300, samples: int = 500, 
     from pyro.infer.reparam import NeuTraReparam
 
     t0 = time.perf_counter()
-    if init is None or init.guide is None or init.diagnostics.get("guide") != "mvn":
-        init = fit_svi(ratings, table, steps=svi_steps, seed=seed, progress=progress, guide="mvn", draws=10)
+    if (init is None or init.guide is None or init.diagnostics.get("guide") != "mvn"
+            or init.diagnostics.get("amplitude", False) != amplitude):
+        init = fit_svi(ratings, table, steps=svi_steps, seed=seed, progress=progress, guide="mvn", draws=10,
+                       amplitude=amplitude)
     args = _model_args(ratings, table)
-    names = latent_sites(table)
+    names, sampled = latent_sites(table), latent_sites(table, amplitude)
     per_chain, diverging = [], []
     for c in range(chains):
         pyro.set_rng_seed(seed + 1000 * c)
         neutra = NeuTraReparam(init.guide.requires_grad_(False))
-        model = poutine.reparam(ratings_model, config=lambda _: neutra)
+        model = poutine.reparam(functools.partial(ratings_model, amplitude=amplitude),
+                                config=lambda _: neutra)
         kernel = NUTS(model, target_accept_prob=target_accept, jit_compile=True, ignore_jit_warnings=True)
         mcmc = MCMC(kernel, num_samples=samples, warmup_steps=warmup, disable_progbar=not progress)
         mcmc.run(*args)
         latent = next(v for k, v in mcmc.get_samples().items() if k.endswith("_shared_latent"))
         with torch.no_grad():       # one draw at a time: a batch dimension would collide with the plates
             one = [neutra.transform_sample(z) for z in latent]
-            per_chain.append({k: torch.stack([o[k] for o in one]) for k in names})
+            chain = _standard({k: torch.stack([o[k] for o in one]) for k in sampled}, ratings, table)
+            per_chain.append({k: chain[k] for k in names})
         flags = torch.zeros(samples, dtype=torch.bool)
         for idx in mcmc.diagnostics()["divergences"]["chain 0"]:
             flags[idx] = True
@@ -212,6 +262,7 @@ def fit_nuts(ratings: Ratings, table, *, warmup: int = 300, samples: int = 500, 
     rhat, ess = az.rhat(idata), az.ess(idata)
     diagnostics = {"divergences": int(torch.stack(diverging).sum()), "chains": chains, "warmup": warmup,
                    "samples": samples, "preconditioner": "NeuTraReparam(AutoMultivariateNormal)",
+                   "amplitude": amplitude,
                    "r_hat_max": float(max(float(rhat[v].max()) for v in rhat.data_vars)),
                    "ess_bulk_min": float(min(float(ess[v].min()) for v in ess.data_vars))}
     return Fit("nuts", draws, table.uses_beta, diagnostics, time.perf_counter() - t0, idata)

@@ -317,3 +317,29 @@ def test_command_refuses_bad_input_with_one_line(tmp_path, capsys, case):
     expected = {"off-scale": "not a whole number from 0 to 10", "unknown-scenario": "scenario 25 is not",
                 "duplicate": "duplicate row", "folds": "needs 2..3 folds"}[case]
     assert expected in err[0]
+
+
+def test_the_amplitude_parameterization_is_the_same_model(btom_predictor):
+    """``ratings_model(amplitude=True)`` samples v' = v + log r(beta) / sigma_b in place of v:
+    at matching values its log joint density equals the standard model's (the shift has unit
+    Jacobian), and the SVI draws come back in the standard sites."""
+    from pyro import poutine
+
+    from ppl_ige.models.btom.fit.hierarchical import amplitude_shift, ratings_model
+
+    table = BetaTable(btom_predictor, nodes=9)
+    people = _simulated_people(table, [0.05, 3.0])
+    ratings = Ratings.from_people(people, range(1, 79), ("desire", "belief"))
+    centre, spread = ratings.centre_spread()
+    fit = fit_svi(ratings, table, steps=5, draws=2, amplitude=True)
+    assert "scale_z" in fit.draws and "scale_amp" not in fit.draws
+    values = {k: v[0, 0] for k, v in fit.draws.items()}
+    shifted = dict(values, scale_amp=values["scale_z"] + amplitude_shift(values, table, centre, spread,
+                                                                          ratings.quantities))
+    del shifted["scale_z"]
+    args = (ratings, table, centre, spread)
+    plain = poutine.trace(poutine.condition(ratings_model, values)).get_trace(*args).log_prob_sum()
+    amp = poutine.trace(poutine.condition(ratings_model, shifted)).get_trace(*args, amplitude=True)
+    amp = amp.log_prob_sum()
+    assert abs(float(plain) - float(amp)) < 1e-8 * abs(float(plain))
+    assert float(amplitude_shift(values, table, centre, spread, ratings.quantities).abs().max()) > 0.1
