@@ -2,7 +2,11 @@
 is known, with the Monte-Carlo standard error of each coverage.
 
     OPENBLAS_NUM_THREADS=1 python benchmarks/bench_people_coverage.py [--datasets 1000] [--boot 1000]
-                                                                    [--scenario-factor 1 ...]
+        [--scenario-factor 1 ...] [--part coverage] [--part reliability] [--design "Exp. 1" ...]
+
+``--part reliability`` prints the real summaries' reliability by the jackknife, by split halves
+stepped up by Spearman-Brown and (desires) by a mixed model's variance components, with BToM's r
+and its corrected estimate; ``--part coverage`` (the default) the coverage table.
 
 The synthetic people and designs of ``bench_people.py --part coverage`` (the authors' BToM
 predictions at their beta, noise levels estimated from the real ratings by moments; Experiment 1
@@ -220,6 +224,8 @@ def main():
     ap.add_argument("--data", help="BToM data directory (default: as ppl-ige finds it)")
     ap.add_argument("--part", choices=("coverage", "reliability"), action="append", default=None,
                     help="what to run (repeatable; default coverage)")
+    ap.add_argument("--design", action="append", default=None,
+                    help="only the designs whose label contains this (repeatable; e.g. 'Exp. 1')")
     ap.add_argument("--datasets", type=int, default=1000)
     ap.add_argument("--boot", type=int, default=1000)
     ap.add_argument("--scenario-factor", type=int, action="append", default=None,
@@ -238,6 +244,8 @@ def main():
           "| misses below / above | median width |")
     print("|---|---|---|---|---|---|---|---|")
     for label, experiment, quantity, m, ratings in _designs(args.data):
+        if args.design and not any(d in label for d in args.design):
+            continue
         params = noise_levels(ratings, m)
         for f in factors:
             t0, c0 = time.perf_counter(), time.process_time()
