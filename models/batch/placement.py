@@ -16,6 +16,11 @@ done). A machine with one core (W = 1) always runs here. On the 2-core developme
 timed reach has P about 2.5-4 s and t about 0.15-0.2 s, so a cluster pays off from about 80-100
 recordings; a batch of a few tens runs in this process (benchmarks/RESULTS.md, "batch on about
 24 recordings"). ``--workers N`` (N >= 1) always uses the cluster, ``--workers 0`` never.
+
+W counts only the cores other processes leave idle (:func:`idle_workers`: the cores less the
+one-minute load average beyond this process's own one). The rule assumes a worker gets a core
+to itself; on a machine that other jobs keep busy it does not, and a cluster there ran 1.8x
+slower than this process on 24 timed reaches (benchmarks/RESULTS.md, same section).
 """
 
 from __future__ import annotations
@@ -25,7 +30,7 @@ import time
 import warnings
 from collections.abc import Callable, Sequence
 
-__all__ = ["WORKER_START_S", "InProcess", "decides_itself", "cluster_pays_off", "map_placed"]
+__all__ = ["WORKER_START_S", "InProcess", "decides_itself", "cluster_pays_off", "idle_workers", "map_placed"]
 
 
 class InProcess(UserWarning):
@@ -56,6 +61,31 @@ def cluster_pays_off(rest: int, item_s: float, overhead_s: float, workers: int,
     if workers < 2 or rest <= 0:
         return False
     return start_s + overhead_s + rest * item_s / workers < rest * item_s
+
+
+def idle_workers(cores: int, load: float | None) -> int:
+    """The workers that would each get a core: ``cores`` less the other processes' share of the
+    one-minute load average (``load - 1``, this process being the one), rounded down, and not
+    above ``cores``; ``cores`` itself where the load is unknown (``None``: no load average on this
+    system).
+
+    :raises ValueError: ``cores < 1`` or a negative or non-finite load.
+    """
+    if cores < 1:
+        raise ValueError(f"idle_workers: needs at least one core, got {cores}")
+    if load is None:
+        return cores
+    if not (load >= 0 and load != float("inf")):
+        raise ValueError(f"idle_workers: the load average must be a finite number >= 0, got {load}")
+    return max(0, min(cores, int(cores - max(0.0, load - 1.0))))
+
+
+def _load() -> float | None:
+    """The one-minute load average, or None where the system has none (Windows)."""
+    try:
+        return os.getloadavg()[0]
+    except (AttributeError, OSError):
+        return None
 
 
 def _cores() -> int:
@@ -103,13 +133,15 @@ def map_placed(work: Callable, items: Sequence[tuple], keys: Sequence[str], *, s
         map_items(work, [here[i]], keys=[keys[i]], seed=seed, kwargs=kwargs, on_result=on_result,
                   progress=False, desc=desc)
         times.append(time.perf_counter() - t0)
-    rest, workers = len(items) - len(times), _cores()
+    rest, cores, load = len(items) - len(times), _cores(), _load()
+    workers = idle_workers(cores, load)
     if cluster_pays_off(rest, times[-1] if times else 0.0, shared_s + (times[0] if times else 0.0), workers):
         client = stack.enter_context(connect(None, workers))
         map_items(work, items[2:], keys=keys[2:], seed=seed, client=client, kwargs=kwargs,
                   on_result=on_result, progress=None, desc=desc, chunk=chunk)
         return client
-    why = ("this machine has one core" if workers < 2 else
+    busy = f"other processes keep its cores busy (load average {load:.1f} on {cores} cores)"
+    why = ("this machine has one core" if cores < 2 else busy if workers < 2 else
            f"too little work for {workers} workers to pay off their start")
     item = f" and an item {times[-1]:.2f} s" if times else ""
     warnings.warn(f"{command}: {len(items)} {desc} run in this process (the shared values took "

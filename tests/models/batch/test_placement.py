@@ -12,7 +12,7 @@ import pytest
 import ppl_ige as ige
 from ppl_ige import goals as G
 from ppl_ige.models.batch import placement
-from ppl_ige.models.batch.placement import WORKER_START_S, cluster_pays_off
+from ppl_ige.models.batch.placement import WORKER_START_S, cluster_pays_off, idle_workers
 from ppl_ige.models.cli import main
 from ppl_ige.models.reaching.scene import ReachingScene
 
@@ -36,6 +36,19 @@ def test_one_core_or_nothing_left_never_starts_a_cluster():
     assert not cluster_pays_off(0, 1.0, 0.0, 8)
     # the development machine's timed reach (plans ~3 s, first item ~1 s, then ~0.2 s): 24 run here
     assert not cluster_pays_off(22, 0.2, 4.0, 2) and cluster_pays_off(200, 0.2, 4.0, 2)
+
+
+@pytest.mark.parametrize("cores, load, idle", [(2, None, 2), (2, 0.0, 2), (2, 1.0, 2), (2, 1.5, 1),
+                                               (2, 2.0, 1), (2, 3.0, 0), (2, 7.4, 0), (8, 3.5, 5),
+                                               (8, 0.2, 8), (1, 0.0, 1)])
+def test_only_the_cores_other_processes_leave_idle_count_as_workers(cores, load, idle):
+    assert idle_workers(cores, load) == idle
+
+
+@pytest.mark.parametrize("cores, load", [(0, 1.0), (2, -0.5), (2, float("nan")), (2, float("inf"))])
+def test_idle_workers_refuses_bad_counts(cores, load):
+    with pytest.raises(ValueError, match="idle_workers"):
+        idle_workers(cores, load)
 
 
 @pytest.fixture(scope="module")
@@ -77,12 +90,24 @@ def test_when_workers_pay_off_the_rest_goes_to_a_cluster_with_the_same_rows(caps
                                                                             monkeypatch):
     monkeypatch.delenv("DASK_SCHEDULER_ADDRESS", raising=False)
     monkeypatch.setattr(placement, "_cores", lambda: 2)
+    monkeypatch.setattr(placement, "_load", lambda: None)  # idle, whatever else this machine runs
     monkeypatch.setattr(placement, "cluster_pays_off", lambda *a, **k: True)
     status, summary, err, rows = _run(capsys, folder, tmp_path / "cluster.csv")
     assert status == 0 and summary["workers"] == 2 and summary["scheduler"].startswith("tcp://127.0.0.1:")
     assert "run in this process" not in err
     _, _, _, serial = _run(capsys, folder, tmp_path / "serial.csv", "--workers", "0")
     assert rows == serial
+
+
+def test_a_busy_machine_keeps_the_run_here_and_says_why(capsys, folder, tmp_path, monkeypatch):
+    monkeypatch.delenv("DASK_SCHEDULER_ADDRESS", raising=False)
+    monkeypatch.setattr(placement, "_cores", lambda: 2)
+    monkeypatch.setattr(placement, "_load", lambda: 6.5)
+    monkeypatch.setattr(placement, "cluster_pays_off", lambda rest, t, o, workers, **k: workers >= 2)
+    status, summary, err, rows = _run(capsys, folder, tmp_path / "busy.csv")
+    said = [line for line in err.splitlines() if "run in this process" in line]
+    assert status == 0 and summary["workers"] == 0 and len(said) == 1
+    assert "other processes keep its cores busy (load average 6.5 on 2 cores)" in said[0]
 
 
 def test_a_refused_run_still_answers_with_one_line(capsys, folder, tmp_path, monkeypatch):
