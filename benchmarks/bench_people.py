@@ -2,14 +2,15 @@
 coverage where the truth is known, and the best beta out of sample.
 
     python benchmarks/bench_people.py [--threads 1] [--data DIR] [--boot 1000] [--datasets 1000]
-                                      [--part timing|coverage|held-out ...]
+                                      [--part timing|coverage|held-out ...] [--repeats 3]
 
 Parts (all by default):
 
 * ``timing``: (a) planning and inferring Experiment 1 once (78 scenarios, beta 2.5), for each of
   the three models; (b) the whole comparison of ``ppl-ige food-trucks --compare-people``: three
   models, the authors' 20 betas, ``--boot`` resamples of subjects and scenarios, the
-  cross-validation; (c) the statistics alone. Prints the ratios (b)/(a) and (c)/(a).
+  cross-validation; (c) the statistics alone. ``--repeats`` times (at least 3): wall and CPU
+  seconds, median (min-max), and the ratios (b)/(a) and (c)/(a) paired by repeat.
 * ``coverage``: synthetic people (:mod:`models.btom.people.synthetic`) from the authors' BToM
   predictions at their beta, with the noise levels estimated from the real ratings by moments,
   in each experiment's design (Experiment 1: 16 subjects x 73 scenarios x 3 options, desires and
@@ -27,6 +28,8 @@ Parts (all by default):
 from __future__ import annotations
 
 import argparse
+import datetime
+import os
 import platform
 import time
 
@@ -50,9 +53,13 @@ def main():
     parser.add_argument("--datasets", type=int, default=1000,
                         help="synthetic data sets per design (default 1000)")
     parser.add_argument("--part", action="append", choices=PARTS, help="run only these parts (repeatable)")
+    parser.add_argument("--repeats", type=int, default=3, help="repeats of the timing part (at least 3)")
     args = parser.parse_args()
+    if args.repeats < 3:
+        parser.error("--repeats must be at least 3")
     parts = set(args.part or PARTS)
-    print(f"machine: {platform.processor() or platform.machine()}, torch threads {args.threads}")
+    print(f"# bench_people {datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d %H:%M} UTC, load average "
+          f"{_load()}; machine: {platform.processor() or platform.machine()}, torch threads {args.threads}")
     with torch_threads(args.threads):
         if "timing" in parts:
             timing(args)
@@ -60,28 +67,65 @@ def main():
             coverage_part(args)
         if "held-out" in parts:
             held_out(args)
+    print(f"\nload average at the end: {_load()}")
+
+
+def _load() -> str:
+    return " ".join(f"{x:.1f}" for x in os.getloadavg())
+
+
+def spread(values, digits=2) -> str:
+    """``median (min-max)`` of ``values``."""
+    v = np.asarray(values, dtype=float)
+    return f"{np.median(v):.{digits}f} ({v.min():.{digits}f}-{v.max():.{digits}f})"
+
+
+def _timing_once(args, data, people) -> dict:
+    """One repeat of the timing part: {name: (wall, CPU)} and BToM's r and intervals."""
+    out = {}
+    for model in MODELS:
+        t0, c0 = time.perf_counter(), time.process_time()
+        result = run_experiment1(2.5, model=model, data=data)
+        out[f"(a) {model}"] = (time.perf_counter() - t0, time.process_time() - c0)
+        out[f"(a) {model}: plan"] = (result.timing_s["plan"], result.cpu_s["plan"])
+        out[f"(a) {model}: infer"] = (result.timing_s["infer"], result.cpu_s["infer"])
+    t0, c0 = time.perf_counter(), time.process_time()
+    comparison = compare_with_people(1, people, data, n_boot=args.boot,
+                                     motion_heuristic=load_motion_heuristic(1, args.data))
+    out["(b) whole comparison"] = (time.perf_counter() - t0, time.process_time() - c0)
+    out["(b) of which the models"] = (comparison.timing_s["models"], float("nan"))
+    out["(c) statistics alone"] = (comparison.timing_s["compare"], float("nan"))
+    figures = tuple((q, st["r"], st["ci"]) for q, st in comparison.stats["btom"].items())
+    return {"time": out, "btom": figures}
 
 
 def timing(args):
+    """(a), (b), (c) of the module docstring, ``--repeats`` times; median (min-max) and the ratios
+    (b)/(a) and (c)/(a) paired by repeat ((a) BToM is the baseline of the same repeat)."""
     data = load_exp1(args.data)
     people = load_people(1, args.data)
-    once = {}
-    for model in MODELS:
-        t0 = time.perf_counter()
-        result = run_experiment1(2.5, model=model, data=data)
-        once[model] = time.perf_counter() - t0
-        print(f"(a) {model:12s} plan + infer once: {once[model]:6.2f} s  "
-              f"(plan {result.timing_s['plan']:.2f} s, infer {result.timing_s['infer']:.2f} s)")
-    t0 = time.perf_counter()
-    comparison = compare_with_people(1, people, data, n_boot=args.boot,
-                                     motion_heuristic=load_motion_heuristic(1, args.data))
-    whole = time.perf_counter() - t0
-    stats_only = comparison.timing_s["compare"]
-    print(f"(b) whole comparison, 3 models x 20 betas x {args.boot} resamples: {whole:.1f} s "
-          f"(models {comparison.timing_s['models']:.1f} s)")
-    print(f"(c) statistics alone (intervals, best betas, cross-validation): {stats_only:.3f} s")
-    print(f"ratios: (b)/(a BToM) = {whole / once['btom']:.1f}, (b)/(a all three) = "
-          f"{whole / sum(once.values()):.1f}, (c)/(a BToM) = {stats_only / once['btom']:.4f}")
+    runs = [_timing_once(args, data, people) for _ in range(args.repeats)]
+    same = all(run["btom"] == runs[0]["btom"] for run in runs[1:])
+    print(f"\n## What the comparison costs ({args.repeats} repeats, {args.boot} resamples; "
+          "median (min-max))\n")
+    print("| what | wall (s) | CPU (s) |")
+    print("|---|---|---|")
+    for name in runs[0]["time"]:
+        wall, cpu = (np.array([run["time"][name][k] for run in runs]) for k in (0, 1))
+        digits = 3 if wall.max() < 1 else 2
+        print(f"| {name} | {spread(wall, digits)} | {'-' if np.isnan(cpu).all() else spread(cpu, digits)} |")
+
+    def wall(name):
+        return np.array([run["time"][name][0] for run in runs])
+
+    btom, whole, stats = wall("(a) btom"), wall("(b) whole comparison"), wall("(c) statistics alone")
+    all_three = sum(wall(f"(a) {m}") for m in MODELS)
+    print(f"\nratios, paired by repeat: (b)/(a BToM) = {spread(whole / btom, 1)}, (b)/(a all three) = "
+          f"{spread(whole / all_three, 1)}, (b)/(models at 20 betas) = "
+          f"{spread(whole / wall('(b) of which the models'), 3)}, (c)/(a BToM) = {spread(stats / btom, 4)}")
+    said = "identical in all" if same else "DIFFERENT between the"
+    print(f"BToM against people, Experiment 1 (r, 95% basic CI; {said} repeats): "
+          + "; ".join(f"{q} {r:.3f} {_fmt(ci)}" for q, r, ci in runs[0]["btom"]))
 
 
 def _designs(data_dir):
@@ -106,14 +150,12 @@ def coverage_part(args):
     print("|---|---|---|---|---|---|---|---|")
     for label, experiment, quantity, m, ratings in _designs(args.data):
         params = noise_levels(ratings, m)
-        t0 = time.perf_counter()
         out = coverage(m, params, n_subjects=len(ratings), n_scenarios=len(m), n_datasets=args.datasets,
                        n_boot=args.boot, experiment=experiment, quantity=quantity, seed=2027)
-        wall = time.perf_counter() - t0
         model = ", ".join(f"{v:.2f}" for v in vars(params).values())
         for k, (name, row) in enumerate(out["intervals"].items()):
             lo, hi = proportion_confint(round(row["coverage"] * args.datasets), args.datasets, method="beta")
-            head = (f"| {label} ({len(ratings)} x {len(m)}; {wall:.0f} s) | {model} | {out['truth']:.3f} "
+            head = (f"| {label} ({len(ratings)} x {len(m)}) | {model} | {out['truth']:.3f} "
                     f"| {out['mean_r']:.3f}" if k == 0 else "| | | |")
             print(f"{head} | {name} | {row['coverage']:.3f} ({lo:.3f}-{hi:.3f}) | {row['low']:.3f} / "
                   f"{row['high']:.3f} | {row['width']:.3f} |")
