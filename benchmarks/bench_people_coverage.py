@@ -226,6 +226,8 @@ def main():
                     help="what to run (repeatable; default coverage)")
     ap.add_argument("--design", action="append", default=None,
                     help="only the designs whose label contains this (repeatable; e.g. 'Exp. 1')")
+    ap.add_argument("--seed", type=int, default=2027,
+                    help="the data sets' seed (2027: the reported evaluation set; others for checks)")
     ap.add_argument("--datasets", type=int, default=1000)
     ap.add_argument("--boot", type=int, default=1000)
     ap.add_argument("--scenario-factor", type=int, action="append", default=None,
@@ -235,7 +237,7 @@ def main():
     parts = args.part or ["coverage"]
     print(f"{datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d %H:%M} UTC, load average "
           f"{' '.join(f'{x:.1f}' for x in os.getloadavg())}; {args.datasets} data sets, "
-          f"{args.boot} resamples\n")
+          f"{args.boot} resamples, seed {args.seed}\n")
     if "reliability" in parts:
         reliability_part(args.data)
     if "coverage" not in parts:
@@ -250,7 +252,7 @@ def main():
         for f in factors:
             t0, c0 = time.perf_counter(), time.process_time()
             truth, mean_r, mean_c, rows = coverage(m, params, len(ratings), f * len(m), args.datasets,
-                                                   args.boot, experiment, quantity)
+                                                   args.boot, experiment, quantity, seed=args.seed)
             wall, cpu = time.perf_counter() - t0, time.process_time() - c0
             for i, (k, row) in enumerate(rows.items()):
                 head = (f"| {label} ({wall:.0f} s wall, {cpu:.0f} s CPU) | {len(ratings)} x {f * len(m)} "

@@ -35,6 +35,14 @@ cell weights), so the crossed bootstrap's replicates of ``r_c`` are the statisti
 ``rel_hat`` at or below 0 leaves ``r_c`` undefined (NaN); ``r_c`` may exceed 1 (the estimate is
 not clipped; its interval is, on Fisher's z).
 
+The interval (:func:`.people.against.correlation_with_people`'s ``ci_corrected``) is the basic
+interval on Fisher's z of those replicates, their errors taken about the bootstrap world's
+parameter: resampling the subjects makes the sample the population, whose summary with
+infinitely many draws is people's summary, so the corrected replicates estimate the observed r,
+and the interval is ``[z_c - (z_c*(0.975) - z), z_c - (z_c*(0.025) - z)]``. Its coverage of the
+population's r in simulations of the real designs: benchmarks/results_people_coverage.md (0.954,
+0.940 and 0.927 for Experiment 1's desires and beliefs and Experiment 2, 1000 data sets).
+
 The observed r is the paper's quantity (Baker et al. 2017) and stays what it is; ``r_c`` is an
 estimate of another quantity, the correlation with the population's summary.
 """
