@@ -160,6 +160,8 @@ def _stream(scene, args) -> int:
     return run_stream(scene, args, ("x", "y", "z"), "targets", check_row=check_row)
 
 
+# 81 lines: the command's one dispatch (built-in arm, --mjcf, --body person, --stream), each branch a
+# call into its own module; the options checks between them are what keeps the branches apart.
 def run(args) -> int:
     import os
 

@@ -181,6 +181,8 @@ def _column(header, name, where, required=True):
     return None
 
 
+# 82 lines: one pass over the table's rows, each refusal naming its file and row where it is found;
+# split, the row number and the file would travel through every helper.
 def read_demonstrations(
     path, n_items: int, units: str, rate_hz: float, split: str | None = None, progress: bool = False
 ) -> Demonstrations:

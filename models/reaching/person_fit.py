@@ -227,6 +227,11 @@ class PersonFit:
     record: dict
 
 
+# 162 lines, with a reason: the fit is six stages in order (module docstring), each reading the grids,
+# the search subset, the likelihood memo and the previous stage's values; the stages that stand alone
+# are functions already (recording_tables, _centred_noise_grid, _noise_estimate, fit_duration_prior),
+# and what is left is their sequence and the record that names every choice. Split further, each
+# piece would take and return most of the others' state. Worth splitting with a stage object.
 def fit_person(
     base: PersonScene,
     demos,

@@ -280,6 +280,8 @@ class LearnedLocalModels:
             )
         return LinearGaussianController.constant(u0, self.init_std, body.nx, horizon)
 
+    # 90 lines: one iteration of Levine & Abbeel (2014), rollouts -> fit -> LQG under the KL bound ->
+    # the step-size update, reads best as one loop; its pieces are already functions of their own.
     def learn(self, body, task, start=None, callback=None) -> LocalModelsPlan:
         """Run the learning loop (the four steps of :mod:`ppl_ige.planning.local_models.learner`).
 
