@@ -46,6 +46,16 @@ from ..data.files import (
     exp2_in_release_order,  # noqa: F401 - its old place (ppl_ige.models.btom.against_people)
 )
 from ..data.judgments import People
+from .resampling import (  # noqa: F401 - shared with .attenuation; their public home stays here
+    SCALE_MIN,
+    _bootstrap_weights,
+    _select,
+    _summarize,
+    _weighted_means,
+    scenario_weights,
+    subject_summary,
+    weighted_pearson,
+)
 
 __all__ = ["SCALE_MIN", "RESAMPLED", "CI_METHODS", "analysed_scenarios", "people_summary",
            "correlation_with_people", "best_beta", "bootstrap_summaries",
@@ -54,9 +64,6 @@ __all__ = ["SCALE_MIN", "RESAMPLED", "CI_METHODS", "analysed_scenarios", "people
 BETA_FREE_TOLERANCE = 1e-9
 """Predictions that differ by no more than this across betas do not depend on beta."""
 
-SCALE_MIN = {(1, "belief"): 1.0, (2, "world"): 0.0}
-"""The bottom of the rating scale of each quantity people rated as a distribution; these are
-normalized per scenario. A quantity not here (Experiment 1's desires) is compared as the mean."""
 
 RESAMPLED = ("subjects", "scenarios")
 """The random factors the bootstrap resamples by default: both."""
@@ -75,41 +82,6 @@ def analysed_scenarios(people: People) -> list[int]:
     return list(people.scenarios)
 
 
-def _weighted_means(ratings: np.ndarray, weights: np.ndarray) -> np.ndarray:
-    """Means over subjects with subject weights, ignoring NaN (missing answers).
-
-    :param ratings: (subjects, scenarios, options).
-    :param weights: (replicates, subjects), e.g. bootstrap counts.
-    :returns: (replicates, scenarios, options); NaN where no weighted subject answered.
-    """
-    answered = ~np.isnan(ratings)
-    flat = np.where(answered, ratings, 0.0).reshape(len(ratings), -1)
-    totals = weights @ flat
-    counts = weights @ answered.reshape(len(ratings), -1).astype(float)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        means = totals / counts
-    return means.reshape((len(weights),) + ratings.shape[1:])
-
-
-def _summarize(means: np.ndarray, experiment: int, quantity: str) -> np.ndarray:
-    """Means (..., scenarios, options) as the paper compares them: normalized per scenario for
-    a quantity in :data:`SCALE_MIN`, unchanged otherwise."""
-    if (experiment, quantity) not in SCALE_MIN:
-        return means
-    shifted = means - SCALE_MIN[(experiment, quantity)]
-    return shifted / shifted.sum(axis=-1, keepdims=True)
-
-
-def subject_summary(people: People, quantity: str, scenarios: Sequence[int], weights) -> np.ndarray:
-    """People's summary (:func:`people_summary`) from subject weights.
-
-    :param weights: (replicates, subjects), e.g. 0/1 for a subset of subjects.
-    :returns: (replicates, len(scenarios), options).
-    """
-    ratings = _select(people, quantity, [int(s) for s in scenarios])
-    return _summarize(_weighted_means(ratings, np.asarray(weights, dtype=float)), people.experiment, quantity)
-
-
 def people_summary(people: People, quantity: str, scenarios: Sequence[int] | None = None) -> np.ndarray:
     """People's mean ratings as the paper compares them with a model (module docstring).
 
@@ -122,18 +94,6 @@ def people_summary(people: People, quantity: str, scenarios: Sequence[int] | Non
 
 def _scenarios(people: People, scenarios) -> list[int]:
     return analysed_scenarios(people) if scenarios is None else [int(s) for s in scenarios]
-
-
-def _select(people: People, quantity: str, scenarios: list[int]) -> np.ndarray:
-    """People's ratings of ``quantity`` in ``scenarios``, (subjects, len(scenarios), options)."""
-    if quantity not in people.ratings:
-        known = ", ".join(people.ratings)
-        raise KeyError(f"no {quantity!r} ratings: Experiment {people.experiment} has {known}")
-    index = {s: j for j, s in enumerate(people.scenarios)}
-    unknown = [s for s in scenarios if s not in index]
-    if unknown:
-        raise KeyError(f"people rated no scenario {unknown[0]} (they rated {min(index)}..{max(index)})")
-    return people.ratings[quantity][:, [index[s] for s in scenarios]]
 
 
 def _model_rows(model, people: People, scenarios: list[int]) -> np.ndarray:
@@ -149,40 +109,6 @@ def _model_rows(model, people: People, scenarios: list[int]) -> np.ndarray:
         raise ValueError(f"model has {len(model)} scenario rows, people {len(people.scenarios)}")
     index = {s: j for j, s in enumerate(people.scenarios)}
     return model[[index[s] for s in scenarios]]
-
-
-def weighted_pearson(x: np.ndarray, y: np.ndarray, weights: np.ndarray | None = None) -> np.ndarray:
-    """Pearson r of each row of ``x`` with ``y``, each value weighted.
-
-    r = sum w (x - xbar)(y - ybar) / sqrt(sum w (x - xbar)^2 sum w (y - ybar)^2), bars weighted.
-
-    :param x: (..., n); ``y`` and ``weights``: broadcastable with ``x``.
-    :param weights: non-negative, or None (all 1: the plain Pearson r).
-    :returns: (...,); NaN where a row has a NaN with positive weight or no spread.
-    """
-    w = 1.0 if weights is None else np.asarray(weights, dtype=float)
-    x, y, w = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float), w)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        total = w.sum(axis=-1, keepdims=True)
-        xc = x - (w * x).sum(axis=-1, keepdims=True) / total
-        yc = y - (w * y).sum(axis=-1, keepdims=True) / total
-        return (w * xc * yc).sum(axis=-1) / np.sqrt((w * xc * xc).sum(axis=-1) * (w * yc * yc).sum(axis=-1))
-
-
-def _bootstrap_weights(n_subjects: int, n_boot: int, seed) -> np.ndarray:
-    """(n_boot, n_subjects) counts of each subject in each resample with replacement."""
-    rng = np.random.default_rng(seed)
-    draws = rng.integers(0, n_subjects, size=(n_boot, n_subjects))
-    weights = np.zeros((n_boot, n_subjects))
-    np.add.at(weights, (np.arange(n_boot)[:, None], draws), 1.0)
-    return weights
-
-
-def scenario_weights(n_scenarios: int, n_boot: int, seed: int) -> np.ndarray:
-    """(n_boot, n_scenarios) counts of each scenario in each resample with replacement, drawn
-    from ``numpy.random.default_rng([seed, 1])`` (independent of the subjects' draws, which use
-    ``default_rng(seed)``)."""
-    return _bootstrap_weights(n_scenarios, n_boot, [seed, 1])
 
 
 def bootstrap_summaries(people: People, quantity: str, scenarios: Sequence[int], n_boot: int, seed: int):

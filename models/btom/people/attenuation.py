@@ -54,7 +54,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from ..data.judgments import People
-from .against import (
+from .resampling import (
     SCALE_MIN,
     _bootstrap_weights,
     _select,
