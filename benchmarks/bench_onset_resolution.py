@@ -35,6 +35,7 @@ import numpy as np
 from tqdm import tqdm
 
 import ppl_ige as ige
+from ppl_ige.goals import settling_frame
 from ppl_ige.goals.timing import plan_timed, timed_goal_model, timed_posterior
 from ppl_ige.inference import enumerate_posterior
 from ppl_ige.models.reaching.minimum_jerk import minimum_jerk_reach
@@ -54,14 +55,6 @@ GRIDS = {"tuning": ((6, 10), (9, 10), (6, 5), (6, 2)), "earlier": ((6, 10), (9, 
 """The (durations, onset step) grids run on each set."""
 
 
-def settles_before_arrival(posterior: np.ndarray, goal: int, arrival: int) -> tuple[bool, int]:
-    """Whether the MAP is ``goal`` at every frame from some frame before ``arrival`` on, and that
-    frame (the first of the final run of right MAPs). ``posterior``: (frames, K)."""
-    wrong = np.flatnonzero(posterior.argmax(-1) != goal)
-    settle = int(wrong[-1]) + 1 if len(wrong) else 0
-    return settle < arrival, settle
-
-
 def run_set(scene, timed, name):
     """{(duration, onset): (settled before arrival, median frames early, final right, reaches)}."""
     targets, durations, onsets, seed0 = SETS[name]
@@ -73,8 +66,8 @@ def run_set(scene, timed, name):
                 y, arrival = minimum_jerk_reach(scene.hand_start(), scene.targets[g], duration, onset, HOLD_S,
                                                 scene.body.dt, NOISE_M, seed=seed0 + g)
                 p = timed_posterior(scene, y, timed).goal.numpy()
-                ok, settle = settles_before_arrival(p, g, arrival)
-                rows.append((ok, arrival - settle, bool(p[-1].argmax() == g)))
+                settle = settling_frame(p, g)
+                rows.append((settle < arrival, arrival - settle, bool(p[-1].argmax() == g)))
             out[duration, onset] = (sum(r[0] for r in rows), float(np.median([r[1] for r in rows])),
                                     sum(r[2] for r in rows), len(rows))
     return out

@@ -46,16 +46,7 @@ from ..data.files import (
     exp2_in_release_order,  # noqa: F401 - its old place (ppl_ige.models.btom.against_people)
 )
 from ..data.judgments import People
-from .resampling import (  # noqa: F401 - shared with .attenuation; their public home stays here
-    SCALE_MIN,
-    _bootstrap_weights,
-    _select,
-    _summarize,
-    _weighted_means,
-    scenario_weights,
-    subject_summary,
-    weighted_pearson,
-)
+from .resampling import SCALE_MIN, _bootstrap_weights, scenario_weights, subject_summary, weighted_pearson
 
 __all__ = ["SCALE_MIN", "RESAMPLED", "CI_METHODS", "analysed_scenarios", "people_summary",
            "correlation_with_people", "best_beta", "bootstrap_summaries",

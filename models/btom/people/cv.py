@@ -27,7 +27,8 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from ..data.judgments import People
-from .against import BETA_FREE_TOLERANCE, _model_rows, _scenarios, subject_summary, weighted_pearson
+from .against import BETA_FREE_TOLERANCE, _model_rows, _scenarios
+from .resampling import subject_summary, weighted_pearson
 
 __all__ = ["CV_SEED", "CV_SPLITS", "subject_halves", "scenario_folds", "cross_validated_beta"]
 

@@ -31,14 +31,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..data.judgments import OPTION_NAMES, People
-from .against import (
-    SCALE_MIN,
-    _summarize,
-    bootstrap_summaries,
-    correlation_with_people,
-    weighted_pearson,
-)
+from .against import bootstrap_summaries, correlation_with_people
 from .attenuation import bootstrap_reliability
+from .resampling import SCALE_MIN, _summarize, weighted_pearson
 
 __all__ = ["RatingModel", "noise_levels", "synthetic_people", "true_correlation", "coverage", "INTERVALS",
            "CORRECTED"]

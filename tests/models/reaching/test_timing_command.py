@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 import ppl_ige as ige
+from ppl_ige.goals import settling_frame
 from ppl_ige.goals.timing import plan_timed, timed_posterior
 from ppl_ige.models import reaching as R
 from ppl_ige.models.cli import main
@@ -94,8 +95,7 @@ def test_fast_reaches_that_start_between_onset_cells_are_read_before_the_hand_ar
                                                 scene.body.dt, 0.008, seed=200 + g)
                 p = timed_posterior(scene, y, timed).goal.numpy()
                 assert p[-1].argmax() == g
-                wrong = np.flatnonzero(p.argmax(-1) != g)
-                n += int((wrong[-1] + 1 if len(wrong) else 0) < arrival)
+                n += int(settling_frame(p, g) < arrival)
             settled[step] = n
     assert scene.timing_grid().onsets[:3] == (0, 2, 4)
     assert settled[2] == len(goals) and settled[10] < 4, settled
