@@ -11,12 +11,13 @@ A's ``train`` reaches to the other five items and the evaluation set actor A's `
 to item k. Readers, all naming one of the six items after every frame:
 
 * **model, paths learned without k**: the fitted scene (``--scene``, ``ppl-ige fit reach`` on
-  ``train``) with its path offset estimated again (:func:`~ppl_ige.models.reaching.person_path.
-  mid_path_offset`) from the ``train`` reaches to the other five items only. The scene's other
+  ``train``) with its path's via-point (its bend, :func:`~ppl_ige.models.reaching.person_path.
+  mid_path_bend`, or a scene's world-frame offset, ``mid_path_offset``) estimated again from the
+  ``train`` reaches to the other five items only. The scene's other
   fitted values (noise, shape, Fitts' law: one number each for every item) came from all
   ``train`` reaches, item k's included: this run re-learns what is person-specific about the
   paths, not the whole fit;
-* **model, straight paths**: the same scene without a path offset (nothing learned of the paths);
+* **model, straight paths**: the same scene without a via-point (nothing learned of the paths);
 * **nearest neighbour (train without k)**: the nearest neighbour of the movement so far among the
   ``train`` reaches to the other five items (it can never name k: that is what a classifier of
   one person's habits does with a reach it has not seen);
@@ -66,17 +67,19 @@ def _read(scene, observed):
 
 def readings(fitted, train, valid):
     """Per reader, per valid recording ``{"labels", "probs"}``; and each item's re-learned offset."""
-    from ppl_ige.models.reaching.person_path import mid_path_offset
+    from ppl_ige.models.reaching.person_path import mid_path_bend, mid_path_offset
 
     items = fitted.targets
+    key, estimate = (("path_bend", mid_path_bend) if fitted.path_bend is not None
+                     else ("path_offset", mid_path_offset))
     out = {k: [] for k in ("model, paths learned without k", "model, straight paths",
                            "nearest neighbour (train without k)", "heading")}
     offsets = {}
-    straight = dataclasses.replace(fitted, path_offset=None)
+    straight = fitted.straight()
     for k in tqdm(range(len(items)), desc="held-out item", unit="item"):
         rest = [d for d in train if d.item != k]
-        offsets[k] = mid_path_offset(rest, items, fitted, bootstrap=0).value
-        learned = dataclasses.replace(fitted, path_offset=tuple(offsets[k]))
+        offsets[k] = estimate(rest, items, fitted, bootstrap=0).value
+        learned = dataclasses.replace(straight, **{key: tuple(offsets[k])})
         nn = B.NearestNeighbour(items, [d.observed for d in rest], [d.item for d in rest])
         B.tune_temperature(nn, [d.observed for d in rest], [d.item for d in rest], leave_one_out=True)
         heading = B.Heading(items)  # its labels learn nothing; its temperature (for P) is tuned without k
@@ -98,8 +101,9 @@ def page(args, summary, offsets, fitted, n_valid, wall, started) -> str:
         f"**Run**: {started:%Y-%m-%d %H:%M} UTC, {os.cpu_count()} cores shared with other work (load "
         f"average {os.getloadavg()[0]:.1f} at the end); {wall:.0f} s wall.", "", "```",
         "OPENBLAS_NUM_THREADS=1 python benchmarks/bench_person_new_item.py --scene FIT.json", "```", "",
-        f"**Tuning set** for item k: actor A's `train` reaches to the other five items (the path offset, the "
-        f"nearest neighbour and its temperature); the scene's other values from `{Path(args.scene).name}` "
+        "**Tuning set** for item k: actor A's `train` reaches to the other five items (the path's via-point,"
+        " the nearest neighbour and its temperature); the scene's other values from "
+        f"`{Path(args.scene).name}` "
         "(`ppl-ige fit reach` on all `train` reaches). **Evaluation set**: actor A's `valid` reaches to "
         f"item k; {n_valid} recordings over the six items. Intervals: 95 % BCa over recordings.", "",
         "| reader | acc 25 % | acc 50 % | acc 75 % | acc 100 % | mean log P(true) at 50 % |",
@@ -108,10 +112,13 @@ def page(args, summary, offsets, fitted, n_valid, wall, started) -> str:
     for name, s in summary.items():
         lines.append(f"| {name} | " + " | ".join(_cell(s["accuracy"][f]) for f in M.FRACTIONS)
                      + f" | {_cell(s['log_p_half'], '{:.3f}')} |")
-    full = np.asarray(fitted.path_offset) * 100
-    lines += ["", "The path offset learned without each item (cm; the fitted scene's, from all six: "
-              f"({full[0]:.2f}, {full[1]:.2f}, {full[2]:.2f})):", "", "| held-out item | x | y | z |",
-              "|---|---|---|---|"]
+    if fitted.path_bend is not None:
+        full, what, axes = np.asarray(fitted.path_bend) * 100, "bend (% of the reach's length", ("up", "side")
+    else:
+        full, what, axes = np.asarray(fitted.path_offset) * 100, "offset (cm", ("x", "y", "z")
+    lines += ["", f"The path's {what}; the fitted scene's, from all six: "
+              f"({', '.join(f'{v:.2f}' for v in full)})) learned without each item:", "",
+              "| held-out item | " + " | ".join(axes) + " |", "|---" * (len(axes) + 1) + "|"]
     names = fitted.target_names or tuple(str(k) for k in range(len(fitted.targets)))
     for k, v in offsets.items():
         lines.append(f"| {names[k]} | " + " | ".join(f"{100 * x:.2f}" for x in v) + " |")
@@ -128,8 +135,8 @@ def main(argv=None):
         return 2
     started, t0 = datetime.datetime.now(datetime.timezone.utc), time.perf_counter()
     fitted = PersonScene.load(args.scene)
-    if fitted.path_offset is None:
-        print(f"bench_person_new_item: --scene {args.scene} has no path offset (fit it with fit reach)",
+    if not fitted.curved:
+        print(f"bench_person_new_item: --scene {args.scene} has no path via-point (fit it with fit reach)",
               file=sys.stderr)
         return 2
     folder = Path(args.data)

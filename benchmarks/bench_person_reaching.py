@@ -13,7 +13,10 @@ Readers, each giving the predicted item (and P(item)) after every frame of a rec
   ("..., fixed timing"); the MAP item is the argmax (lowest index on ties);
 * with the fit (``--scene``, a scene file of ``ppl-ige fit reach`` on ``train``, or ``--fit``, the
   same fit made in this run): the same two, and the straight-path lesion ("..., straight paths":
-  the fitted scene without its path offset, every other fitted value kept);
+  the fitted scene without its via-point, every other fitted value kept), and, for a scene whose
+  paths bend in each reach's frame, the same scene with the via-point of the fit before (one offset
+  in the camera's frame, :func:`~ppl_ige.models.reaching.person_path.mid_path_offset` on ``train``,
+  every other fitted value kept: "..., offset in the camera's frame");
 * the baselines of :mod:`ppl_ige.models.reaching.person_baselines`: nearest item, heading,
   and the nearest neighbour of the movement so far among the ``train`` reaches; their
   temperatures (for probabilities) tuned on ``train`` (the nearest neighbour leave-one-out).
@@ -331,9 +334,10 @@ def page(args, summary, differences, seconds, temperatures, train, valid, wall, 
                   "recordings, Fitts' law by NUTS):", "",
                   "| parameter | value | 90 % interval | unit |", "|---|---|---|---|"]
         for k, v in rec["parameters"].items():
-            if isinstance(v["value"], list):  # the path offset: a row per coordinate
+            if isinstance(v["value"], list):  # the path's via-point: a row per coordinate
                 lines += [f"| {k}.{a} | {x:.4g} | {lo:.4g} .. {hi:.4g} | {v['unit']} |"
-                          for a, x, lo, hi in zip("xyz", v["value"], *v["interval"])]
+                          for a, x, lo, hi in zip(("up", "side") if len(v["value"]) == 2 else "xyz",
+                                                  v["value"], *v["interval"])]
                 continue
             iv = v.get("interval")
             text = f"{iv[0]:.4g} .. {iv[1]:.4g}" if iv else "grid " + "/".join(f"{g:g}" for g in v["grid"])
@@ -368,10 +372,17 @@ def main(argv=None):
         for timing, suffix in (("free", ""), ("fixed", ", fixed timing")):
             name = label + suffix
             readings[name], seconds[name] = model_readings(scene, valid, timing, name, args.processes)
-    if fitted is not None and fitted.path_offset is not None:
+    if fitted is not None and fitted.curved:
         name = "model (fit), straight paths"
-        readings[name], seconds[name] = model_readings(dataclasses.replace(fitted, path_offset=None), valid,
-                                                       "free", name, args.processes)
+        readings[name], seconds[name] = model_readings(fitted.straight(), valid, "free", name, args.processes)
+    if fitted is not None and fitted.path_bend is not None:
+        from ppl_ige.models.reaching.person_path import mid_path_offset
+
+        name = "model (fit), offset in the camera's frame"  # the via-point of the fit before the bend
+        world = mid_path_offset(train.usable, items, fitted, bootstrap=0).value
+        readings[name], seconds[name] = model_readings(
+            dataclasses.replace(fitted.straight(), path_offset=tuple(world)), valid, "free", name,
+            args.processes)
     base_readings, temperatures = baseline_readings(items, train, valid)
     readings.update(base_readings)
     summary, scores = summaries(readings, valid, args.resamples)

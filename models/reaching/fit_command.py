@@ -70,8 +70,9 @@ def _print_summary(record: dict, out: str) -> None:
     )
     print(f"{'parameter':<20} {'value':>10}  {'90% interval':<24} unit")
     for name, p in record["parameters"].items():
-        if isinstance(p["value"], list):  # a vector (the path offset): a row per coordinate
-            for axis, v, lo, hi in zip("xyz", p["value"], *p["interval"]):
+        if isinstance(p["value"], list):  # a vector (the path's via-point): a row per coordinate
+            axes = ("up", "side") if len(p["value"]) == 2 else ("x", "y", "z")
+            for axis, v, lo, hi in zip(axes, p["value"], *p["interval"]):
                 print(f"{name + '.' + axis:<20} {v:>10.4g}  {f'{lo:.4g} .. {hi:.4g}':<24} {p['unit']}")
             continue
         interval = p.get("interval")

@@ -12,11 +12,12 @@ The free parameters of :class:`~.person_scene.PersonScene` and why each is fitte
   trapezoidal profile; low, a bell); a grid of three values.
 - ``effort``: the cost's effort-accuracy trade-off (``ReachTask.control_weight`` against
   the position weight 100); a grid of three values.
-- ``path_offset`` (metres) and ``path_offset_weight``: how the person's hand paths curve (the
-  hand lifts and swings out before it comes down on an item). The offset is the moment
-  estimate of :mod:`.person_path` (where the hand is off the straight line half way along it,
-  from the demonstrations alone, before anything else is fitted); its weight, how firmly each
-  plan is held to it, is a grid of three values like the shapes below.
+- ``path_bend`` (shares of a reach's length, in each reach's own frame; or ``path_offset``,
+  metres in the recording's frame, with ``path_frame="world"``) and ``path_offset_weight``: how
+  the person's hand paths curve (the hand lifts and swings out before it comes down on an item).
+  The bend is the moment estimate of :mod:`.person_path` (where the hand is off the straight
+  line half way along it, from the demonstrations alone, before anything else is fitted); its
+  weight, how firmly each plan is held to it, is a grid of three values like the shapes below.
 - ``fitts`` ``a``, ``b``, ``log_std``: the duration prior (Fitts' law and its spread), the
   timing the model expects before the hand shows it; sampled by NUTS
   (:func:`ppl_ige.goals.timing.fit.fit_duration_prior`).
@@ -109,7 +110,8 @@ def recording_tables(
     out, dist = [], []
     with ige.handlers.cache():
         for r, demo in enumerate(tqdm(demos, desc=desc, disable=not progress, unit="rec", leave=False)):
-            key = (demo.file, demo.line, base.path_offset) + tuple(round(float(shape[k]), 12) for k in SHAPES)
+            key = (demo.file, demo.line, base.path_offset, base.path_bend) + tuple(
+                round(float(shape[k]), 12) for k in SHAPES)
             if key not in memo:
                 scene = _scene_for(base, demo, shape)
                 memo[key] = (scene, plan_timed(scene, scene.timing_grid()))
@@ -251,6 +253,7 @@ def fit_person(
     efforts=EFFORT_GRID,
     via_weights=VIA_WEIGHT_GRID,
     curved: bool = True,
+    path_frame: str = "reach",
 ) -> PersonFit:
     """Fit ``base``'s free parameters to labelled demonstrations (module docstring).
 
@@ -259,15 +262,20 @@ def fit_person(
     :param method: the duration prior's fit: ``"nuts"`` or ``"map"`` (SVI with a point guide).
     :param search_recordings: recordings (drawn with ``seed``) for the shape grid search.
     :param bootstrap: resamples of the recordings for the intervals of the noise and the offset.
-    :param curved: estimate the path offset (False: keep ``base.path_offset``, e.g. None, the
+    :param curved: estimate the path's via-point (False: keep ``base``'s, e.g. none, the
         straight-reach lesion; its weight is then not searched).
+    :param path_frame: ``"reach"``: the via-point as ``path_bend`` in each reach's frame
+        (:func:`.person_path.mid_path_bend`); ``"world"``: as ``path_offset`` in the recording's
+        frame (:func:`.person_path.mid_path_offset`, the fit before 24 Dec 2026).
     """
     from tqdm import tqdm
 
     from ppl_ige.goals.timing.fit import fit_duration_prior
 
-    from .person_path import mid_path_offset
+    from .person_path import mid_path_bend, mid_path_offset
 
+    if path_frame not in ("reach", "world"):
+        raise ValueError(f"fit_person: path_frame must be 'reach' or 'world', got {path_frame!r}")
     t_start, cpu_start = time.perf_counter(), time.process_time()
     demos = list(demos)
     rng = np.random.default_rng(seed)
@@ -278,11 +286,12 @@ def fit_person(
     stages = tqdm(total=6, desc="fit reach", disable=not progress, unit="stage")
     profiles, memo, fitted_values = {}, {}, {}
 
-    # 0. the path offset, by moments, from the demonstrations alone
-    offset = None
+    # 0. the path's via-point, by moments, from the demonstrations alone
+    offset, via_key = None, "path_bend" if path_frame == "reach" else "path_offset"
     if curved:
-        offset = mid_path_offset(demos, base.targets, base, bootstrap=bootstrap, seed=seed)
-        base = dataclasses.replace(base, path_offset=tuple(offset.value))
+        estimate = mid_path_bend if path_frame == "reach" else mid_path_offset
+        offset = estimate(demos, base.targets, base, bootstrap=bootstrap, seed=seed)
+        base = dataclasses.replace(base.straight(), **{via_key: tuple(offset.value)})
     stages.update()
     shape = _shape_of(base)
     # 1. noise at the base shape (subset)
@@ -355,7 +364,7 @@ def fit_person(
         hand=dataclasses.replace(base.hand, damping=float(shape["damping"])), effort=float(shape["effort"]),
         path_offset_weight=float(shape["path_offset_weight"]), fitts=fitted_fitts,
     )
-    before = _subset_log_marginal(dataclasses.replace(base, path_offset=None) if curved else base, subset,
+    before = _subset_log_marginal(base.straight() if curved else base, subset,
                                   progress, memo)
     after = _subset_log_marginal(fitted, subset, progress, memo)
     units = {"damping": "N s/m", "effort": "control weight", "path_offset_weight": "via-point weight"}
@@ -364,13 +373,15 @@ def fit_person(
             fitted_values[name] = {"value": float(shape[name]), "grid": profiles[name]["grid"],
                                    "unit": units[name], "at_grid_edge": shape_edges[name]}
     if offset is not None:
-        fitted_values["path_offset"] = {"value": offset.value.tolist(), "interval": offset.interval.tolist(),
-                                        "unit": "m", "reaches": offset.used, "left_out": offset.left_out}
+        fitted_values[via_key] = {"value": offset.value.tolist(), "interval": offset.interval.tolist(),
+                                  "unit": "m" if via_key == "path_offset" else "share of the reach's length",
+                                  "reaches": offset.used, "left_out": offset.left_out}
     record = {
         "method": {
             "noise": "profile likelihood, parabola in log scale; basic bootstrap over recordings",
             "shape": "profile likelihood on a grid (subset)",
-            "path_offset": "moments: the offset across the line half way along it; basic bootstrap",
+            via_key: "moments: the offset across the line half way along it"
+                     + (", in each reach's frame" if via_key == "path_bend" else "") + "; basic bootstrap",
             "duration_prior": prior_fit.method,
         },
         "parameters": {

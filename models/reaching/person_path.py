@@ -15,13 +15,29 @@ which needs items in at least two directions (``Σ P`` is then invertible). This
 estimate of the via-point that :class:`~ppl_ige.planning.tasks.via.ViaOffsetReachTask` plans
 through at half the movement; timing plays no part (the half-way point is found in space).
 Its interval is the basic bootstrap over recordings.
+
+**In each reach's frame** (``PersonScene.path_bend``): with ``û_i`` the up direction across
+reach ``i``'s line and ``ŝ_i = ĝ_i × û_i``, the offset is ``d_i (b_up û_i + b_side ŝ_i)``, the same
+shape at every length and direction; its least-squares fit to the projected offsets is
+
+.. math::
+
+    \\hat b_{up} = \\frac{\\sum_i d_i\\, r_i \\cdot \\hat u_i}{\\sum_i d_i^2},\\qquad
+    \\hat b_{side} = \\frac{\\sum_i d_i\\, r_i \\cdot \\hat s_i}{\\sum_i d_i^2}.
+
+On actor A's 260 ``train`` reaches of the human-reaching data the offset of the world frame
+misses each item's mean half-way point by 3.8 cm (RMS over reaches, each item's offset estimated
+from the reaches to the other five), the bend by 2.1 cm; an affine bend (an intercept besides
+the share of the length, 4 numbers) by 1.9 cm, but it puts the hand below the line on reaches
+shorter than 17 cm, outside the data, so the two-number bend was taken (``benchmarks/
+results_person_reaching.md``).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["half_way_offsets", "mid_path_offset", "MidPathOffset"]
+__all__ = ["half_way_offsets", "mid_path_offset", "mid_path_bend", "MidPathOffset", "reach_frame"]
 
 
 def half_way_offsets(demos, targets, scene):
@@ -71,9 +87,46 @@ def _solve(pairs, weights=None) -> np.ndarray:
     return np.linalg.solve(A, b)
 
 
+def reach_frame(g, up):
+    """``(û, ŝ)`` (3,) each: the unit up direction across a reach's line ``g`` (unit, (3,)) and its
+    side ``ĝ × û``; zeros when ``up`` is along the line."""
+    u = np.asarray(up, dtype=float) - (np.asarray(up, dtype=float) @ g) * g
+    n = float(np.linalg.norm(u))
+    if n < 1e-9:
+        return np.zeros(3), np.zeros(3)
+    u = u / n
+    return u, np.cross(g, u)
+
+
+def _solve_bend(rows, weights=None) -> np.ndarray:
+    w = np.ones(len(rows)) if weights is None else np.asarray(weights, dtype=float)
+    d = np.array([row[0] for row in rows])
+    proj = np.array([row[1] for row in rows])  # (R, 2): r·û, r·ŝ
+    den = float(np.sum(w * d**2))
+    if den <= 0:
+        raise ValueError("the path's bend needs at least one reach of non-zero length")
+    return (w * d) @ proj / den
+
+
+def _basic_interval(value, solve, n, bootstrap, seed):
+    """The 90 % basic bootstrap interval (2, p) of ``solve(weights)`` over ``n`` recordings."""
+    rng = np.random.default_rng(seed)
+    draws = []
+    for _ in range(bootstrap):
+        w = np.bincount(rng.integers(0, n, n), minlength=n)
+        try:
+            draws.append(solve(w))
+        except ValueError:  # a resample that does not determine the estimate
+            continue
+    if not draws:
+        return np.stack([value, value])
+    lo, hi = np.quantile(np.array(draws), [0.05, 0.95], axis=0)
+    return np.stack([2 * value - hi, 2 * value - lo])
+
+
 class MidPathOffset:
-    """The estimate ``value`` (3,) metres, its 90 % basic bootstrap ``interval`` (2, 3) and the
-    reaches ``used`` and ``left_out`` (never half way)."""
+    """The estimate ``value`` ((3,) metres; (2,) shares of the length for the bend), its 90 % basic
+    bootstrap ``interval`` (2, 3) or (2, 2) and the reaches ``used`` and ``left_out`` (never half way)."""
 
     def __init__(self, value, interval, used: int, left_out: int):
         self.value, self.interval, self.used, self.left_out = value, interval, used, left_out
@@ -91,17 +144,27 @@ def mid_path_offset(demos, targets, scene, bootstrap: int = 200, seed: int = 0) 
             f"the mid-path offset needs at least two reaches that get half way, got {len(pairs)}"
         )
     value = _solve(pairs)
-    rng = np.random.default_rng(seed)
-    draws = []
-    for _ in range(bootstrap):
-        w = np.bincount(rng.integers(0, len(pairs), len(pairs)), minlength=len(pairs))
-        try:
-            draws.append(_solve(pairs, w))
-        except ValueError:  # a resample with one direction only: it says nothing of L
-            continue
-    if draws:
-        lo, hi = np.quantile(np.array(draws), [0.05, 0.95], axis=0)
-        interval = np.stack([2 * value - hi, 2 * value - lo])
-    else:
-        interval = np.stack([value, value])
+    interval = _basic_interval(value, lambda w: _solve(pairs, w), len(pairs), bootstrap, seed)
     return MidPathOffset(value, interval, len(pairs), len(found) - len(pairs))
+
+
+def mid_path_bend(demos, targets, scene, bootstrap: int = 200, seed: int = 0) -> MidPathOffset:
+    """``(b̂_up, b̂_side)`` (module docstring, in each reach's frame, ``scene.up`` the up direction)
+    from labelled reaches, with a basic bootstrap over recordings.
+
+    :raises ValueError: fewer than two reaches that get half way.
+    """
+    found = half_way_offsets(demos, targets, scene)
+    rows = []
+    for d, p in zip(demos, found):
+        if p is None:
+            continue
+        r, g = p
+        s = np.asarray(scene.placed(np.asarray(d.observed, dtype=float)).start)
+        u, side = reach_frame(g, scene.up)
+        rows.append((float(np.linalg.norm(np.asarray(targets[d.item], dtype=float) - s)), (r @ u, r @ side)))
+    if len(rows) < 2:
+        raise ValueError(f"the path's bend needs at least two reaches that get half way, got {len(rows)}")
+    value = _solve_bend(rows)
+    interval = _basic_interval(value, lambda w: _solve_bend(rows, w), len(rows), bootstrap, seed)
+    return MidPathOffset(value, interval, len(rows), len(found) - len(rows))

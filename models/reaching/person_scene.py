@@ -13,7 +13,8 @@
 - **up** is the table's normal, estimated from the items (:func:`table_normal`: the plane
   through them, oriented toward the camera at the frame's origin) or given; the recording's
   axes are a camera's, so no axis is assumed to be up. The point mass has no gravity (the arm
-  holds the hand), so ``up`` is used for figures (the table seen from above) only.
+  holds the hand), so ``up`` is used for figures (the table seen from above) and for
+  ``path_bend`` only.
 
 The timed model's grid (:meth:`PersonScene.timing_grid`): durations geometrically spaced from
 ``durations_s[0]`` to ``durations_s[1]``, onsets every 0.1 s up to ``max_onset_s``, and the
@@ -24,7 +25,11 @@ duration prior log-normal around Fitts' law (``fitts``: a, b, width, log_std), t
 the table and swings out first. With ``path_offset`` set (``fit reach`` estimates it from the
 demonstrations, :mod:`.person_path`) every item's plan passes, half way through the movement,
 at that offset from its straight line (:class:`~ppl_ige.planning.tasks.via.ViaOffsetReachTask`,
-a via-point after Flash & Hogan 1985); ``None`` plans straight reaches. A scene file is the
+a via-point after Flash & Hogan 1985); ``None`` plans straight reaches. ``path_bend`` gives
+the via-point in each reach's own frame instead, as shares of its length above its line (toward
+``up``) and to its side (``ĝ × û``, the reach's direction crossed with up), so that reaches to
+items in every direction and at every distance curve alike, the same shape scaled (the default
+of ``fit reach``; one of the two is set, never both). A scene file is the
 JSON of :meth:`PersonScene.to_dict` with a ``"person"`` key (the hand's mechanics).
 """
 
@@ -107,6 +112,9 @@ class PersonScene(DiscreteGoals, JsonScene):
     :param horizon_s: the fixed-timing lesion's duration, seconds (on the grid).
     :param path_offset: (3,) metres in the recording's frame: where the hand passes, half way,
         off each reach's straight line (module docstring), or None (straight reaches).
+    :param path_bend: ``(up, side)``, the via-point as shares of each reach's length in the reach's
+        own frame (module docstring; :class:`~ppl_ige.planning.tasks.via.ViaOffsetReachTask`'s
+        ``bend``), or None; excludes ``path_offset``.
     :param path_offset_weight: the via-point's weight (scaled as the final position's).
     :param fit: what ``fit reach`` recorded (values, intervals, data), or None.
     :param name: a label.
@@ -129,6 +137,7 @@ class PersonScene(DiscreteGoals, JsonScene):
     max_onset_s: float = 0.8
     horizon_s: float = 1.0
     path_offset: tuple | None = None
+    path_bend: tuple | None = None
     path_offset_weight: float = 100.0
     fit: dict | None = None
     name: str = "person"
@@ -184,6 +193,17 @@ class PersonScene(DiscreteGoals, JsonScene):
                     f"scene: path_offset must be [x, y, z] metres within 1 m, got {self.path_offset!r}"
                 )
             self.path_offset = tuple(float(v) for v in o)
+        if self.path_bend is not None:
+            b = np.asarray(self.path_bend, dtype=float).reshape(-1)
+            if b.shape != (2,) or not np.isfinite(b).all() or np.abs(b).max() > 1.0:
+                raise ValueError(
+                    "scene: path_bend must be [up, side] shares of a reach's length within 1, got "
+                    f"{self.path_bend!r}"
+                )
+            if self.path_offset is not None:
+                raise ValueError("scene: path_offset and path_bend exclude each other (the via-point is one "
+                                 "of them)")
+            self.path_bend = tuple(float(v) for v in b)
         for k in ("observation_noise", "control_noise", "effort", "max_onset_s", "horizon_s",
                   "path_offset_weight"):
             v = getattr(self, k)
@@ -234,7 +254,7 @@ class PersonScene(DiscreteGoals, JsonScene):
         d["person"] = {"hand": self.hand.to_dict()}
         del d["hand"]
         d["targets"] = self.targets.tolist()
-        for k in ("up", "durations_s", "start", "target_names", "path_offset"):
+        for k in ("up", "durations_s", "start", "target_names", "path_offset", "path_bend"):
             d[k] = None if d[k] is None else list(d[k])
         d["fitts"] = dict(self.fitts)
         return d
@@ -292,12 +312,22 @@ class PersonScene(DiscreteGoals, JsonScene):
 
     def task(self, goal) -> ReachTask:
         """Reach item(s) ``goal`` with the hand and stop there, effort against accuracy ``effort``;
-        through the via-point ``path_offset`` off the straight line when it is set."""
+        through the via-point ``path_offset`` or ``path_bend`` off the straight line when one is set."""
         targets = self.targets[self._checked(goal)]
-        if self.path_offset is None:
+        if self.path_offset is None and self.path_bend is None:
             return ReachTask("hand", targets, control_weight=self.effort)
         return ViaOffsetReachTask("hand", targets, control_weight=self.effort, offset=self.path_offset,
+                                  bend=self.path_bend, up=self.up if self.path_bend is not None else None,
                                   via_weight=self.path_offset_weight)
+
+    @property
+    def curved(self) -> bool:
+        """Whether the plans pass a via-point (``path_offset`` or ``path_bend`` set)."""
+        return self.path_offset is not None or self.path_bend is not None
+
+    def straight(self) -> "PersonScene":
+        """This scene with straight plans: the curved-path lesion (every other value kept)."""
+        return dataclasses.replace(self, path_offset=None, path_bend=None)
 
     timed_task = task
 

@@ -65,6 +65,8 @@ PERSON_SCENE_SCHEMA = obj(
         "max_onset_s": number(minimum=0, maximum=5, unit="s", what="an onset"),
         "horizon_s": number(above=0, maximum=10, unit="s", what="a duration"),
         "path_offset": nullable(vector(3, number(minimum=-1, maximum=1, unit="m"), "[x, y, z] metres")),
+        "path_bend": nullable(vector(2, number(minimum=-1, maximum=1, what="a share of the reach's length"),
+                                           "[up, side] shares of the reach's length")),
         "path_offset_weight": number(minimum=0, maximum=1e6, what="a via-point weight"),
         "fit": nullable({"type": "object", "description": "the fit's record"}),
         "name": text(),

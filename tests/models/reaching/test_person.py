@@ -309,11 +309,14 @@ def test_fit_writes_a_scene_that_reach_batch_and_stream_read_alike(capsys, files
         assert lo <= params[name]["value"] <= hi, name
     # the recordings' own noise was 0.8 cm: the fit finds it within a factor of two
     assert 0.004 <= params["observation_noise"]["value"] <= 0.016
-    # minimum-jerk paths are straight: every coordinate's interval of the path offset holds 0
-    lo, hi = np.array(params["path_offset"]["interval"])
-    assert np.all((lo <= 0) & (0 <= hi)) and params["path_offset"]["reaches"] == 4
+    # minimum-jerk paths are straight: the bend is a small share of the reach (measured 0.025 and
+    # 0.003 from four noisy reaches, their starts noisy too), not a person's (0.12 up, -0.09 aside)
+    bend, (lo, hi) = np.array(params["path_bend"]["value"]), np.array(params["path_bend"]["interval"])
+    assert np.abs(bend).max() < 0.05 and np.all((lo <= bend) & (bend <= hi))
+    assert params["path_bend"]["reaches"] == 4
     scene = PersonScene.load(out)
-    np.testing.assert_allclose(scene.path_offset, params["path_offset"]["value"])
+    assert scene.path_offset is None
+    np.testing.assert_allclose(scene.path_bend, params["path_bend"]["value"])
     assert (
         scene.fit is not None
         and scene.units == "cm"
@@ -373,3 +376,18 @@ def test_a_failed_fit_writes_nothing(capsys, files, tmp_path):
     )
     assert "none.csv does not exist" in err and "line 2" in err
     assert not out.exists() and list(tmp_path.iterdir()) == [tmp_path / "demos.csv"]
+
+
+def test_a_bent_scene_round_trips_and_refuses_two_via_points(tmp_path):
+    items = np.array([[0.3, 0.0, 0.1], [0.1, 0.0, -0.25]])
+    scene = PersonScene(items, 20.0, up=(0.0, 1.0, 0.0), path_bend=(0.12, -0.09))
+    scene.save(tmp_path / "bent.json")
+    back = PersonScene.load(tmp_path / "bent.json")
+    assert back.path_bend == (0.12, -0.09) and back.path_offset is None and back.curved
+    assert not back.straight().curved
+    task = back.placed(np.zeros((5, 3))).task(np.array([0, 1]))
+    np.testing.assert_allclose(task.bend, (0.12, -0.09))
+    with pytest.raises(ValueError, match="exclude each other"):
+        PersonScene(items, 20.0, path_bend=(0.1, 0.0), path_offset=(0.0, 0.01, 0.0))
+    with pytest.raises(ValueError, match="path_bend"):
+        PersonScene(items, 20.0, path_bend=(1.5, 0.0))

@@ -77,3 +77,52 @@ def test_weight_zero_is_the_plain_reach(body):
 def test_bad_via_settings_are_refused(kwargs, message):
     with pytest.raises(ValueError, match=message):
         ViaOffsetReachTask("hand", TARGETS, **{"offset": OFFSET, **kwargs})
+
+
+BEND = (0.12, -0.09)
+UP = np.array([0.0, 1.0, 0.1])
+
+
+def _bend_by_hand(g, start=START, up=UP, bend=BEND):
+    """The offset of a reach in its own frame, written out: up across the line, then its side."""
+    d = np.linalg.norm(g - start)
+    line = (g - start) / d
+    u = up - (up @ line) * line
+    u = u / np.linalg.norm(u)
+    return d * (bend[0] * u + bend[1] * np.cross(line, u))
+
+
+def test_a_bend_is_the_offset_of_each_reach_in_its_own_frame(body):
+    task = ViaOffsetReachTask("hand", TARGETS, bend=BEND, up=UP, via_weight=1e4)
+    by_hand = np.array([_bend_by_hand(g) for g in TARGETS])
+    np.testing.assert_allclose(task.offsets(np.repeat(START[None], 2, 0), TARGETS), by_hand, atol=1e-15)
+    # a reach bends, in its own frame, as a world offset written out for it alone
+    with ige.handlers.cache():
+        bent = ige.plan(body, task)
+        for k, g in enumerate(TARGETS):
+            one = ige.plan(body, ViaOffsetReachTask("hand", g[None], bend=BEND, up=UP, via_weight=1e4))
+            alone = ige.plan(body, ViaOffsetReachTask("hand", g[None], offset=by_hand[k], via_weight=1e4))
+            np.testing.assert_allclose(one.states[0], alone.states[0], atol=1e-12)
+    tv = task.via_frame(T)
+    for k, g in enumerate(TARGETS):
+        line = (g - START) / np.linalg.norm(g - START)
+        P = np.eye(3) - np.outer(line, line)
+        np.testing.assert_allclose(P @ (bent.states[k, tv, :3] - START), by_hand[k], atol=2e-5)
+
+
+def test_a_bend_scales_with_the_reach():
+    task = ViaOffsetReachTask("hand", TARGETS, bend=BEND, up=UP)
+    near, far = np.array([[0.1, 0.0, 0.0]]), np.array([[0.3, 0.0, 0.0]])
+    np.testing.assert_allclose(task.offsets(START[None], far), 3 * task.offsets(START[None], near),
+                               atol=1e-15)
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [({"bend": BEND, "up": UP, "offset": OFFSET}, "not both"), ({"bend": BEND}, "needs up"),
+     ({"bend": (0.1, 0.2, 0.3), "up": UP}, "bend"), ({"bend": (2.0, 0.0), "up": UP}, "bend"),
+     ({"bend": BEND, "up": (0, 0, 0)}, "needs up")],
+)
+def test_bad_bends_are_refused(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        ViaOffsetReachTask("hand", TARGETS, **kwargs)
