@@ -25,12 +25,13 @@ shape at every length and direction; its least-squares fit to the projected offs
     \\hat b_{up} = \\frac{\\sum_i d_i\\, r_i \\cdot \\hat u_i}{\\sum_i d_i^2},\\qquad
     \\hat b_{side} = \\frac{\\sum_i d_i\\, r_i \\cdot \\hat s_i}{\\sum_i d_i^2}.
 
-On actor A's 260 ``train`` reaches of the human-reaching data the offset of the world frame
-misses each item's mean half-way point by 3.8 cm (RMS over reaches, each item's offset estimated
-from the reaches to the other five), the bend by 2.1 cm; an affine bend (an intercept besides
-the share of the length, 4 numbers) by 1.9 cm, but it puts the hand below the line on reaches
-shorter than 17 cm, outside the data, so the two-number bend was taken (``benchmarks/
-results_person_reaching.md``).
+On actor A's 260 ``train`` reaches of the human-reaching data (``benchmarks/bench_person_paths.py``),
+predicting each item's half-way points from the reaches to the other five, the offset of the
+camera's frame misses by 3.8 cm (RMS over reaches), the bend by 2.1 cm. An affine bend (an
+intercept besides the share of the length: 4 numbers) does better by that criterion, 1.9 cm,
+but its up part is negative below 17 cm (the hand dipping under the straight line, on the
+shortest of these reaches, 14.6 cm); the two-number bend, the same shape at every length (Morasso
+1981), was taken against the criterion for that reason.
 """
 
 from __future__ import annotations
