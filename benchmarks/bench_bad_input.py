@@ -15,6 +15,12 @@ outcome (``PPL_IGE_FUZZ_STATS``), and counts:
     python benchmarks/bench_bad_input.py --profile long        # 400 examples a property, shrinking
     python benchmarks/bench_bad_input.py --examples 40         # the CI profile with 40 examples a property
     python benchmarks/bench_bad_input.py --suite round-two     # only issue 30's classes
+    python benchmarks/bench_bad_input.py --repeats 3           # 3 runs: the durations' median and range
+
+With ``--repeats N`` the suites run N times, each run followed by its baseline (pytest collecting the
+same tests, none run); the durations (wall, and CPU of pytest and its children) are given as median
+(min-max), and the counts, the first run's, are checked to agree in every run. The durations say
+how long a run took; no timing claim rests on them.
 
 The third table counts issue 30's classes one by one (``tests/fuzz/test_fuzz_round_two*.py``): each
 class's runs through the harness and whether its test passed (the Ctrl-C test runs ``ppl-ige`` as a
@@ -29,6 +35,8 @@ import argparse
 import collections
 import json
 import os
+import resource
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -117,6 +125,62 @@ def round_two_table(results: dict) -> list[str]:
     return lines
 
 
+def children_cpu() -> float:
+    """User + system seconds of this process's finished children."""
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
+def load() -> str:
+    return " ".join(f"{x:.1f}" for x in os.getloadavg())
+
+
+def one_run(suites, args) -> dict:
+    """Every suite once, then its baseline (pytest collecting the same tests, none run):
+    ``{"results", "wall", "time": {suite: (wall, CPU)}, "baseline": {suite: (wall, CPU)}}``."""
+    out = {"results": {}, "time": {}, "baseline": {}}
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        for name, targets in suites:
+            stats = Path(tmp) / f"{name}.jsonl"
+            stats.touch()
+            w, c = time.perf_counter(), children_cpu()
+            status, tests = run_pytest(targets, args.profile, stats, args.examples)
+            out["time"][name] = (time.perf_counter() - w, children_cpu() - c)
+            out["results"][name] = {"pytest": tests, "status": status, **tally(stats)}
+        out["wall"] = time.perf_counter() - t0
+    for name, targets in suites:
+        w, c = time.perf_counter(), children_cpu()
+        subprocess.call([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "--collect-only",
+                         *targets], cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        out["baseline"][name] = (time.perf_counter() - w, children_cpu() - c)
+    return out
+
+
+def timing_lines(runs, load0) -> list[str]:
+    """The suites' durations over the repeats, median (min-max), beside the baseline of each repeat."""
+    def spread(v):
+        return f"{statistics.median(v):.0f} ({min(v):.0f}-{max(v):.0f})"
+
+    def counts(run):
+        return {k: (dict(r["by"]["all"]), r["rows"], r["pytest"]["failed"], r["pytest"]["tests"])
+                for k, r in run["results"].items()}
+
+    same = all(counts(r) == counts(runs[0]) for r in runs[1:])
+    lines = [f"{len(runs)} repeats (load average {load0} at the start, {load()} at the end); the counts "
+             f"below are the first repeat's, {'identical in all' if same else 'DIFFERENT between the'} "
+             f"{len(runs)}. Durations, median (min-max) over the repeats, in seconds (CPU: pytest's "
+             "process and its children); baseline of each repeat: pytest collecting the same tests "
+             "(imports, none run):",
+             "", "| suite | wall | CPU | baseline wall | baseline CPU |", "|---|---|---|---|---|"]
+    for name in runs[0]["time"]:
+        (w, c), (bw, bc) = (list(zip(*(r[k][name] for r in runs))) for k in ("time", "baseline"))
+        lines.append(f"| {name} | {spread(w)} | {spread(c)} | {spread(bw)} | {spread(bc)} |")
+    if not same:
+        lines += ["", "Counts by repeat: " + "; ".join(str(counts(r)) for r in runs)]
+    return lines
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument(
@@ -132,26 +196,26 @@ def main() -> int:
     )
     ap.add_argument("--suite", default="all", choices=("all", "round-two"),
                     help="all (the regressions and the whole fuzz suite) or only issue 30's classes")
+    ap.add_argument("--repeats", type=int, default=1,
+                    help="runs of the suites (the durations' median and range; the counts must agree)")
     args = ap.parse_args()
     suites = (
         (("regressions", ["tests/models/test_bad_input_regressions.py"]), ("fuzz", ["tests/fuzz"]))
         if args.suite == "all" else
         (("round two", ["tests/fuzz/test_fuzz_round_two.py", "tests/fuzz/test_fuzz_round_two_outputs.py"]),)
     )
-    with tempfile.TemporaryDirectory() as tmp:
-        results = {}
-        t0 = time.perf_counter()
-        for name, targets in suites:
-            stats = Path(tmp) / f"{name}.jsonl"
-            stats.touch()
-            status, tests = run_pytest(targets, args.profile, stats, args.examples)
-            results[name] = {"pytest": tests, "status": status, **tally(stats)}
-        wall = time.perf_counter() - t0
+    load0 = load()
+    runs = [one_run(suites, args) for _ in range(args.repeats)]
+    results, wall = runs[0]["results"], runs[0]["wall"]
     examples = f", {args.examples} examples a property" if args.examples else ""
     lines = [
         f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}; profile `{args.profile}`{examples}; "
-        f"wall {wall:.0f} s.",
+        f"wall {wall:.0f} s{' (the first run)' if args.repeats > 1 else ''}.",
         "",
+    ]
+    if args.repeats > 1:
+        lines += timing_lines(runs, load0) + [""]
+    lines += [
         "| suite | inputs tried | clean errors (exit 2, one line) | handled (exit 0) | contract failures "
         "| tests failed / run |",
         "|---|---|---|---|---|---|",
@@ -183,6 +247,7 @@ def main() -> int:
         command = "python benchmarks/bench_bad_input.py --profile " + args.profile
         command += f" --examples {args.examples}" if args.examples else ""
         command += f" --suite {args.suite}" if args.suite != "all" else ""
+        command += f" --repeats {args.repeats}" if args.repeats > 1 else ""
         Path(args.out).write_text(f"# Bad input — `{command}`\n\n" + text)
     return 0 if all(r["status"] == 0 for r in results.values()) else 1
 

@@ -9,6 +9,11 @@ inference after planning (fast path and enumeration of the Pyro model); the whol
 (settling frame; the two-way ANOVA on the 16 per-target means, F(3, 11) and F(1, 11), the mixed
 model with the target as grouping factor, and the pseudo-replicated trial-level ANOVA for
 comparison; the recovery of the true target, a check of the inference on the observer's own plans).
+
+Timings are over ``--repeats`` calls (``--cli-runs`` runs of the command), printed as median and best
+and, beside them, median (min-max) of wall and process CPU. Baselines of the same run: the fast
+path (EKF precomputed) timed after each enumeration, paired; a fresh process importing torch,
+Pyro and MuJoCo after each run of the command (its CPU: the child's user + system time).
 """
 
 from __future__ import annotations
@@ -17,6 +22,7 @@ import argparse
 import json
 import os
 import re
+import resource
 import statistics
 import subprocess
 import sys
@@ -35,12 +41,33 @@ from ppl_ige.threads import torch_threads
 
 
 def median_time(fn, repeats):
-    times = []
+    """Median and min of ``fn``'s wall seconds over ``repeats`` calls (:func:`timings` keeps all)."""
+    walls, _ = timings(fn, repeats)
+    return statistics.median(walls), min(walls)
+
+
+def timings(fn, repeats):
+    """Wall and process CPU seconds of ``repeats`` calls of ``fn``: two lists."""
+    walls, cpus = [], []
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times), min(times)
+        walls.append(time.perf_counter() - t0)
+        cpus.append(time.process_time() - c0)
+    return walls, cpus
+
+
+def spread(values, scale=1.0, digits=1) -> str:
+    """``median (min-max)`` of ``values`` times ``scale``."""
+    v = np.asarray(values, dtype=float) * scale
+    return f"{np.median(v):.{digits}f} ({v.min():.{digits}f}-{v.max():.{digits}f})"
+
+
+def report(label, walls, cpus, unit="ms", digits=1):
+    """One line: ``label``, wall and CPU as median (min-max) over the calls."""
+    scale = {"ms": 1e3, "s": 1.0}[unit]
+    print(f"{label}, {len(walls)} calls: wall median (min-max) {spread(walls, scale, digits)} {unit}, "
+          f"CPU {spread(cpus, scale, digits)} {unit}")
 
 
 def bench_inference(scene, repeats):
@@ -60,11 +87,13 @@ def bench_inference(scene, repeats):
     def precompute():                                   # no store: computed every time
         trajectory.TrajectoryLikelihood(*args, frames=scene.frames)
 
-    med, best = median_time(precompute, max(3, repeats // 4))
-    print(f"EKF precomputation for 16 plans (nominal h, H, covariances, gains; once per plan set): "
-          f"median {med * 1e3:.1f} ms, best {best * 1e3:.1f} ms")
+    walls, cpus = timings(precompute, max(3, repeats // 4))
+    med = statistics.median(walls)
+    report("EKF precomputation for 16 plans (nominal h, H, covariances, gains; once per plan set)",
+           walls, cpus)
     arrays = [torch.as_tensor(getattr(plans, k)) for k in ("states", "A", "B", "gains")]
-    med_key, best_key = median_time(lambda: precomputation_key(*arrays, *args[1:], scene.frames), repeats)
+    keys = timings(lambda: precomputation_key(*arrays, *args[1:], scene.frames), repeats)
+    med_key, best_key = statistics.median(keys[0]), min(keys[0])
     memo: dict = {}
     trajectory.TrajectoryLikelihood(*args, frames=scene.frames, store=memo)
     med_hit, best_hit = median_time(
@@ -72,48 +101,82 @@ def bench_inference(scene, repeats):
     print(f"its content key (fingerprint of the plans' states, A, B, gains, sensor, noise, frames): "
           f"median {med_key * 1e3:.2f} ms, best {best_key * 1e3:.2f} ms ({100 * med_key / med:.0f}% of "
           f"the precomputation); a memo hit (store=): median {med_hit * 1e3:.2f} ms")
+    report("   its content key", *keys, digits=2)
     track = trajectory.TrajectoryLikelihood(*args, frames=scene.frames)
     log_prior = torch.log(scene.goal_probs)
 
-    per_frame = []
+    per_frame, passes = [], []
     for _ in range(repeats):
         filt = track.filter()
+        one = []
         for row in y:
             t0 = time.perf_counter()
             filt.update(row)
             torch.softmax(log_prior + filt.log_likelihood, 0)
-            per_frame.append(time.perf_counter() - t0)
+            one.append(time.perf_counter() - t0)
+        per_frame += one
+        passes.append(one)
     print(f"one new frame's posterior update over 16 targets (TrajectoryFilter.update + softmax): "
           f"median {np.median(per_frame) * 1e6:.0f} us, "
           f"95th percentile {np.percentile(per_frame, 95) * 1e6:.0f} us")
+    print(f"   per pass over the {len(y)} frames ({repeats} passes), median (min-max) over the passes: "
+          f"median {spread([np.median(p) for p in passes], 1e6, 0)} us, "
+          f"95th percentile {spread([np.percentile(p, 95) for p in passes], 1e6, 0)} us")
 
     def online():
         ll = track.log_likelihoods(y)
         return torch.softmax(log_prior[:, None] + ll.cumsum(-1), 0).T
 
-    med, best = median_time(online, repeats)
+    walls, cpus = timings(online, repeats)
     print(f"whole {scene.frames}-frame online inference after planning (fast path, EKF precomputed): "
-          f"median {med * 1e3:.1f} ms, best {best * 1e3:.1f} ms")
-    med, best = median_time(lambda: G.online_posterior(scene, y, plans), max(3, repeats // 4))
+          f"median {statistics.median(walls) * 1e3:.1f} ms, best {min(walls) * 1e3:.1f} ms")
+    report("   the same", walls, cpus, digits=2)
+    walls, cpus = timings(lambda: G.online_posterior(scene, y, plans), max(3, repeats // 4))
     print(f"whole {scene.frames}-frame online inference after planning, EKF precomputation included "
-          f"(ppl_ige.goals.online_posterior): median {med * 1e3:.1f} ms, best {best * 1e3:.1f} ms")
+          f"(ppl_ige.goals.online_posterior): median {statistics.median(walls) * 1e3:.1f} ms, "
+          f"best {min(walls) * 1e3:.1f} ms")
+    report("   the same", walls, cpus)
     with ige.handlers.cache(store=cache.store) as cache:       # plans and EKF precomputation memoized
-        med, best = median_time(lambda: G.enumerated_posterior(scene, y), max(3, repeats // 2))
+        enum, fast = [], []                                    # the fast path: the baseline, same repeat
+        for _ in range(max(3, repeats // 2)):
+            enum.append(timings(lambda: G.enumerated_posterior(scene, y), 1))
+            fast.append(timings(online, 1))
+        walls, cpus = ([e[i][0] for e in enum] for i in (0, 1))
+        base = [f[0][0] for f in fast]
         print(f"whole {scene.frames}-frame inference by ppl_ige.inference.enumerate_posterior of the Pyro "
-              f"model ({scene.frames} sites, plans from the cache): median {med * 1e3:.1f} ms, "
-              f"best {best * 1e3:.1f} ms")
+              f"model ({scene.frames} sites, plans from the cache): "
+              f"median {statistics.median(walls) * 1e3:.1f} ms, best {min(walls) * 1e3:.1f} ms")
+        report("   the same", walls, cpus)
+        print(f"   baseline of the same repeat, the fast path: wall {spread(base, 1e3, 2)} ms; "
+              f"enumeration / fast path, paired: {spread([e / b for e, b in zip(walls, base)], 1, 1)}")
         print(f"(cache: {cache.hits} hits, {cache.misses} misses)")
 
 
-def bench_cli(runs):
-    walls, rss, plans, infers = [], [], [], []
+BARE = [sys.executable, "-c", "import torch, pyro, mujoco"]
+"""The baseline of every run of the command: a fresh process that imports torch, Pyro and MuJoCo."""
+
+
+def child_run(cmd):
+    """``subprocess.run(cmd)``, its wall seconds and its CPU seconds (user + system, the child's)."""
+    r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    p = subprocess.run(cmd, capture_output=True, text=True)
+    wall = time.perf_counter() - t0
+    r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return p, wall, (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
+
+
+def bench_cli(runs, timing="free"):
+    walls, cpus, rss, plans, infers, bare = [], [], [], [], [], []
     for i in range(runs):
         cmd = ["/usr/bin/time", "-v", "ppl-ige", "reach", "--target", "3,1", "--seed", str(i), "--json"]
+        cmd += ["--timing", timing] if timing != "free" else []
         if not os.path.exists("/usr/bin/time"):
             cmd = cmd[2:]
-        t0 = time.perf_counter()
-        p = subprocess.run(cmd, capture_output=True, text=True)
-        walls.append(time.perf_counter() - t0)
+        p, wall, cpu = child_run(cmd)
+        walls.append(wall)
+        cpus.append(cpu)
+        bare.append(child_run(BARE)[1:])
         if p.returncode != 0:
             print(p.stderr[-500:])
             raise SystemExit("ppl-ige reach failed")
@@ -123,9 +186,16 @@ def bench_cli(runs):
         m = re.search(r"Maximum resident set size \(kbytes\): (\d+)", p.stderr)
         if m:
             rss.append(int(m.group(1)) / 1024)
-    print(f"`ppl-ige reach --target 3,1 --json` wall time (fresh process, start-up included), {runs} runs: "
+    extra = f" --timing {timing}" if timing != "free" else ""
+    print(f"`ppl-ige reach --target 3,1 --json{extra}` wall time (fresh process, start-up included), "
+          f"{runs} runs: "
           f"median {statistics.median(walls):.2f} s, best {min(walls):.2f} s; its timing_s: plan median "
           f"{statistics.median(plans):.3f} s, infer median {statistics.median(infers):.3f} s")
+    print(f"   over the {runs} runs, median (min-max): wall {spread(walls, 1, 2)} s, "
+          f"CPU {spread(cpus, 1, 2)} s; "
+          f"baseline of the same run, a fresh process importing torch, pyro and mujoco: wall "
+          f"{spread([b[0] for b in bare], 1, 2)} s, CPU {spread([b[1] for b in bare], 1, 2)} s; "
+          f"command - bare imports, paired: wall {spread([w - b[0] for w, b in zip(walls, bare)], 1, 2)} s")
     if rss:
         print(f"peak memory (max RSS, /usr/bin/time -v): median {statistics.median(rss):.0f} MiB")
 
@@ -159,17 +229,21 @@ def main():
     ap.add_argument("--cli-runs", type=int, default=3)
     ap.add_argument("--no-experiment", action="store_true")
     ap.add_argument("--no-cli", action="store_true")
+    ap.add_argument("--cli-timing", default="free", choices=("free", "fixed"),
+                    help="the command's --timing (default free, the command's: 16 targets x 6 durations)")
     ap.add_argument("--torch-threads", type=int, default=1, help="torch threads for the in-process figures")
     args = ap.parse_args()
-    print(f"torch {torch.__version__}, {os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.1f}, "
+    print(f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}; "
+          f"torch {torch.__version__}, {os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.1f}, "
           f"torch threads {args.torch_threads} (ppl_ige.threads.torch_threads)")
     scene = R.ReachingScene.default()
     with torch_threads(args.torch_threads):
         bench_inference(scene, args.repeats)
     if not args.no_cli:
-        bench_cli(args.cli_runs)
+        bench_cli(args.cli_runs, args.cli_timing)
     if not args.no_experiment:
         bench_experiment(scene)
+    print(f"load average at the end {' '.join(f'{x:.1f}' for x in os.getloadavg())}")
     sys.stdout.flush()
 
 

@@ -7,7 +7,10 @@
 2. Start-to-ready time of ``ppl-ige reach --stream`` (process start to its "ready" line).
 3. A recorded reach replayed at 30 Hz through the pipe (a writer thread writes one row every
    33.3 ms): per frame the lag from the row's write to its JSON line, and whether any frame
-   fell behind (a lag over one frame period, or lags that grow).
+   fell behind (a lag over one frame period, or lags that grow). ``--repeats`` replays, each in a
+   fresh process, each followed by the baseline of the same repeat: the same rows through
+   ``reach --stream --timing fixed`` (the fixed-timing lesion, 16 hypotheses); the lag's median,
+   p99 and max are given as median (min-max) over the replays. Part 4 replays likewise.
 
     OPENBLAS_NUM_THREADS=1 python benchmarks/bench_streaming.py [--repeats 3] [--hz 30]
 """
@@ -111,6 +114,8 @@ def main(argv=None):
     ap.add_argument("--frames", type=int, default=150, help="frames of the recorded reach")
     args = ap.parse_args(argv)
     os.environ.setdefault("MUJOCO_GL", "osmesa")
+    print(f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}; load average "
+          f"{' '.join(f'{x:.1f}' for x in os.getloadavg())}; {args.repeats} repeats")
 
     import ppl_ige as ige
     from ppl_ige.goals.timing import plan_timed
@@ -143,7 +148,7 @@ def main(argv=None):
     print(f"2. start to ready of reach --stream: median {np.median(r):.2f} s (min {r.min():.2f}, "
           f"max {r.max():.2f}; {len(r)} runs); {ready[-1][1]!r}")
 
-    report_replay(*replay(y, args.hz)[:2], len(y), args.hz, "3.")
+    replays(y, args.hz, args.repeats, (), "3.")
 
     from ppl_ige.goals.atlas_filter import AtlasTables, ContinuousGoalSMC
     from ppl_ige.models.reaching.continuous import PlanBank, scene_atlas, synthetic_reach_to
@@ -162,7 +167,35 @@ def main(argv=None):
     r = np.array([s for s, _ in ready])
     print(f"   start to ready of reach --stream --goals continuous (atlas cached): median {np.median(r):.2f} "
           f"s; {ready[-1][1]!r}")
-    report_replay(*replay(yc, args.hz, CONTINUOUS)[:2], len(yc), args.hz, "  ")
+    replays(yc, args.hz, args.repeats, CONTINUOUS, "  ")
+    print(f"load average at the end {' '.join(f'{x:.1f}' for x in os.getloadavg())}")
+
+
+FIXED = ["--timing", "fixed"]
+"""The replays' baseline: the fixed-timing lesion of ``reach --stream`` (16 hypotheses)."""
+
+
+def replays(y, hz, repeats, extra, label):
+    """``repeats`` replays of ``y`` with options ``extra``, each followed by the fixed-timing
+    baseline; the first replay printed whole, then every repeat's lags as median (min-max)."""
+    runs, base = [], []
+    for _ in range(repeats):
+        runs.append(replay(y, hz, extra)[:2])
+        base.append(replay(y, hz, FIXED)[:2])
+    report_replay(*runs[0], len(y), hz, label)              # the first replay, whole
+    period = 1.0 / hz
+    for name, rs in (("", runs), ("baseline, --timing fixed: ", base)):
+        def over(f, rs=rs):
+            v = 1e3 * np.array([f(lags) for lags, _ in rs])
+            return f"{np.median(v):.2f} ({v.min():.2f}-{v.max():.2f})"
+        seconds = 1e3 * np.array([np.median(sec) for _, sec in rs])
+        print(f"   {name}{len(rs)} replays, median (min-max) over them: lag median {over(np.median)} ms, "
+              f"p99 {over(lambda v: np.percentile(v, 99))} ms, max {over(np.max)} ms; command's own "
+              f"seconds median {np.median(seconds):.2f} ({seconds.min():.2f}-{seconds.max():.2f}) ms; "
+              f"frames behind {[int((lags > period).sum()) for lags, _ in rs]} of {len(y)}")
+    ratio = np.array([np.median(a) / np.median(b) for (a, _), (b, _) in zip(runs, base)])
+    print(f"   lag median / the baseline's, paired by repeat: {np.median(ratio):.2f} "
+          f"({ratio.min():.2f}-{ratio.max():.2f})")
 
 
 def report_replay(lags, seconds, n, hz, label):
