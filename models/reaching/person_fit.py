@@ -40,9 +40,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .person_likelihood import (
+    SHAPES,
+    log_marginal_totals,
+    mean_log_marginal,
+    prior_terms,
+    recording_tables,
+    shape_of,
+)
 from .person_scene import PersonScene
 
-__all__ = ["fit_person", "PersonFit", "recording_tables"]
+__all__ = ["fit_person", "PersonFit", "recording_tables", "SHAPES"]
 
 SIGMA_GRID = (0.0025, 0.005, 0.01, 0.02, 0.04)
 CONTROL_GRID = (0.01, 0.03, 0.1, 0.3)
@@ -57,104 +65,6 @@ FINE_STEPS = np.array([0.7, 1.0, 1.4])
 MAX_RECENTRES = 6
 """How often the finer grid moves to its best edge point before the fit takes what it has (each
 move computes only the grid's new cells: plans and tables are memoized)."""
-
-
-SHAPES = ("damping", "effort", "path_offset_weight")
-"""The shape parameters, searched on grids in this order."""
-
-
-def _shape_of(scene: PersonScene) -> dict:
-    return {"damping": scene.hand.damping, "effort": scene.effort,
-            "path_offset_weight": scene.path_offset_weight}
-
-
-def _scene_for(base: PersonScene, demo, shape: dict) -> PersonScene:
-    """The one-item scene of a demonstration: placed on it, its labelled item the only goal."""
-    placed = base.placed(demo.observed)
-    return dataclasses.replace(
-        placed,
-        targets=base.targets[demo.item : demo.item + 1],
-        target_names=None,
-        hand=dataclasses.replace(base.hand, damping=float(shape["damping"])),
-        effort=float(shape["effort"]),
-        path_offset_weight=float(shape["path_offset_weight"]),
-    )
-
-
-def recording_tables(
-    base: PersonScene,
-    demos,
-    shape: dict,
-    sigmas,
-    controls,
-    progress: bool = False,
-    desc: str = "recordings",
-    memo: dict | None = None,
-):
-    """Each demonstration's log-likelihood tables under its labelled item.
-
-    :param shape: ``{"damping", "effort", "path_offset_weight"}`` (:data:`SHAPES`).
-    :param memo: a dict kept across calls of one fit: each recording's plans (per shape) and
-        tables (per noise) are computed once, however often a grid asks for them.
-    :returns: ``(tables, distances)``: (R, len(sigmas), len(controls), J, O) float64 and (R,)
-        the item's distance from the start, metres.
-    """
-    from tqdm import tqdm
-
-    import ppl_ige as ige
-    from ppl_ige.distributions import MotionNoise, Sensor
-    from ppl_ige.goals.timing import plan_timed
-    from ppl_ige.goals.timing.fit import goal_timing_table
-
-    memo = {} if memo is None else memo
-    out, dist = [], []
-    with ige.handlers.cache():
-        for r, demo in enumerate(tqdm(demos, desc=desc, disable=not progress, unit="rec", leave=False)):
-            key = (demo.file, demo.line, base.path_offset, base.path_bend) + tuple(
-                round(float(shape[k]), 12) for k in SHAPES)
-            if key not in memo:
-                scene = _scene_for(base, demo, shape)
-                memo[key] = (scene, plan_timed(scene, scene.timing_grid()))
-            scene, timed = memo[key]
-            t = np.empty((len(sigmas), len(controls), timed.grid.n_durations, timed.grid.n_onsets))
-            for i, s in enumerate(sigmas):
-                sensor = None
-                for j, c in enumerate(controls):
-                    cell = key + (round(float(s), 12), round(float(c), 12))
-                    if cell not in memo:
-                        sensor = sensor or Sensor(scene.body, ("hand",), float(s))
-                        memo[cell] = goal_timing_table(
-                            timed, sensor, MotionNoise(control_std=float(c)), demo.observed, 0
-                        )
-                    t[i, j] = memo[cell]
-            timed.forget_tables()  # the filter's tables of each noise: the (J, O) sums are all that is kept
-            out.append(t)
-            dist.append(float(np.linalg.norm(scene.targets[0] - scene.hand_start())))
-    return np.stack(out), np.asarray(dist)
-
-
-def _prior_terms(base: PersonScene, distances, fitts: dict):
-    """``(duration_log_probs (R, J), onset_log_probs (O,), durations_s (J,))`` of ``fitts``."""
-    from ppl_ige.goals.timing import FittsPrior
-    from ppl_ige.goals.timing.grid import lognormal_cell_log_probs
-
-    grid = dataclasses.replace(base, start=(0.0, 0.0, 0.0)).timing_grid()
-    dur_s, _ = grid.seconds()
-    mt = FittsPrior(**fitts).mean_time(distances)
-    return (
-        lognormal_cell_log_probs(dur_s, mt, fitts["log_std"]).numpy(),
-        grid.onset_log_probs().numpy(),
-        dur_s,
-    )
-
-
-def _totals(base, tables, distances, fitts):
-    """Σ_r log p(y_r) at every grid point of ``tables`` (..., R, J, O) -> (...,); and per recording."""
-    from ppl_ige.goals.timing.fit import log_marginals
-
-    dlp, olp, _ = _prior_terms(base, distances, fitts)
-    per = log_marginals(np.moveaxis(tables, 0, -3), dlp, olp)  # (..., R)
-    return per.sum(-1), per
 
 
 def _parabola_argmax(values, grid) -> float:
@@ -182,21 +92,6 @@ def _noise_estimate(per_recording, sigmas, controls, weights=None):
     return _parabola_argmax(total[:, j], sigmas), _parabola_argmax(total[i, :], controls)
 
 
-def _subset_log_marginal(scene: PersonScene, subset, progress: bool, memo: dict) -> float:
-    """Mean log marginal likelihood per recording of ``subset`` under ``scene``'s own values."""
-    tab, dist = recording_tables(
-        scene,
-        subset,
-        _shape_of(scene),
-        (scene.observation_noise,),
-        (scene.control_noise,),
-        progress,
-        "log marginal",
-        memo,
-    )
-    return float(_totals(scene, tab, dist, scene.fitts)[0][0, 0]) / len(subset)
-
-
 def _centred_noise_grid(base, demos, shape, sigma, control, fitts, memo, progress):
     """The finer noise grid (``sigma``, ``control`` times :data:`FINE_STEPS`) over every recording,
     moved to its best point while that is at an edge, at most :data:`MAX_RECENTRES` times.
@@ -208,7 +103,7 @@ def _centred_noise_grid(base, demos, shape, sigma, control, fitts, memo, progres
     for _ in range(MAX_RECENTRES + 1):
         fine_s, fine_c = tuple(sigma * FINE_STEPS), tuple(control * FINE_STEPS)
         tab, dist = recording_tables(base, demos, shape, fine_s, fine_c, progress, "all recordings", memo)
-        tot, _ = _totals(base, tab, dist, fitts)
+        tot, _ = log_marginal_totals(base, tab, dist, fitts)
         i, j = np.unravel_index(int(np.argmax(tot)), tot.shape)
         if i == 1 and j == 1:
             break
@@ -293,10 +188,10 @@ def fit_person(
         offset = estimate(demos, base.targets, base, bootstrap=bootstrap, seed=seed)
         base = dataclasses.replace(base.straight(), **{via_key: tuple(offset.value)})
     stages.update()
-    shape = _shape_of(base)
+    shape = shape_of(base)
     # 1. noise at the base shape (subset)
     tab, dist = recording_tables(base, subset, shape, sigmas, controls, progress, "noise grid", memo)
-    tot, _ = _totals(base, tab, dist, fitts)
+    tot, _ = log_marginal_totals(base, tab, dist, fitts)
     i, j = np.unravel_index(int(np.argmax(tot)), tot.shape)
     sigma, control = sigmas[i], controls[j]
     profiles["noise_search"] = {"sigmas_m": list(sigmas), "controls": list(controls),
@@ -313,7 +208,7 @@ def fit_person(
         def profile(v):
             tb, ds = recording_tables(base, subset, {**shape, name: v}, (sigma,), (control,), progress,
                                       f"{name} {v:g}", memo)
-            return float(_totals(base, tb, ds, fitts)[0][0, 0])
+            return float(log_marginal_totals(base, tb, ds, fitts)[0][0, 0])
 
         vals = [profile(v) for v in grid]
         for _ in range(MAX_SHAPE_EXTENSIONS):
@@ -331,10 +226,11 @@ def fit_person(
     # 4. noise on every recording, finer grid around the best, at the chosen shape
     fine_s, fine_c, tab, dist, _ = _centred_noise_grid(base, demos, shape, sigma, control, fitts, memo,
                                                        progress)
-    i, j = np.unravel_index(int(np.argmax(_totals(base, tab, dist, fitts)[0])), (len(fine_s), len(fine_c)))
+    i, j = np.unravel_index(int(np.argmax(log_marginal_totals(base, tab, dist, fitts)[0])),
+                            (len(fine_s), len(fine_c)))
     stages.update()
     # 5. the duration prior by NUTS at the best noise grid point, then the noise again at its mean
-    _, olp, dur_s = _prior_terms(base, dist, fitts)
+    _, olp, dur_s = prior_terms(base, dist, fitts)
     prior_fit = fit_duration_prior(tab[:, i, j], dist, dur_s, olp, fitts["width"], method=method,
                                    num_samples=samples, warmup=warmup, chains=chains, seed=seed,
                                    progress=progress)
@@ -345,7 +241,7 @@ def fit_person(
     # the noise again, at the fitted duration prior (the grid moves if its best is now at an edge)
     fine_s, fine_c, tab, dist, at_edge = _centred_noise_grid(
         base, demos, shape, fine_s[i], fine_c[j], fitted_fitts, memo, progress)
-    tot, per = _totals(base, tab, dist, fitted_fitts)  # (S, C), (S, C, R)
+    tot, per = log_marginal_totals(base, tab, dist, fitted_fitts)  # (S, C), (S, C, R)
     sigma, control = _noise_estimate(per, fine_s, fine_c)
     boot = np.array([
         _noise_estimate(per, fine_s, fine_c, np.bincount(rng.integers(0, len(demos), len(demos)),
@@ -364,9 +260,9 @@ def fit_person(
         hand=dataclasses.replace(base.hand, damping=float(shape["damping"])), effort=float(shape["effort"]),
         path_offset_weight=float(shape["path_offset_weight"]), fitts=fitted_fitts,
     )
-    before = _subset_log_marginal(base.straight() if curved else base, subset,
+    before = mean_log_marginal(base.straight() if curved else base, subset,
                                   progress, memo)
-    after = _subset_log_marginal(fitted, subset, progress, memo)
+    after = mean_log_marginal(fitted, subset, progress, memo)
     units = {"damping": "N s/m", "effort": "control weight", "path_offset_weight": "via-point weight"}
     for name in profiles:
         if name in units:
