@@ -358,8 +358,7 @@ def page(args, summary, differences, seconds, temperatures, train, valid, wall, 
 
 def main(argv=None):
     args = parse_args(argv)
-    started = datetime.datetime.now(datetime.timezone.utc)
-    t0 = time.perf_counter()
+    started, t0 = datetime.datetime.now(datetime.timezone.utc), time.perf_counter()
     try:
         items, base, fitted, train, valid = load(args)
     except BenchError as e:
@@ -368,21 +367,18 @@ def main(argv=None):
     names = base.target_names or tuple(str(k) for k in range(len(items)))
     readings, seconds = {}, {}
     scenes = [("model (default)", base)] + ([("model (fit)", fitted)] if fitted is not None else [])
-    for label, scene in scenes:
-        for timing, suffix in (("free", ""), ("fixed", ", fixed timing")):
-            name = label + suffix
-            readings[name], seconds[name] = model_readings(scene, valid, timing, name, args.processes)
+    variants = [(label + suffix, scene, timing) for label, scene in scenes
+                for timing, suffix in (("free", ""), ("fixed", ", fixed timing"))]
     if fitted is not None and fitted.curved:
-        name = "model (fit), straight paths"
-        readings[name], seconds[name] = model_readings(fitted.straight(), valid, "free", name, args.processes)
-    if fitted is not None and fitted.path_bend is not None:
+        variants.append(("model (fit), straight paths", fitted.straight(), "free"))
+    if fitted is not None and fitted.path_bend is not None:  # the via-point of the fit before the bend
         from ppl_ige.models.reaching.person_path import mid_path_offset
 
-        name = "model (fit), offset in the camera's frame"  # the via-point of the fit before the bend
-        world = mid_path_offset(train.usable, items, fitted, bootstrap=0).value
-        readings[name], seconds[name] = model_readings(
-            dataclasses.replace(fitted.straight(), path_offset=tuple(world)), valid, "free", name,
-            args.processes)
+        world = tuple(mid_path_offset(train.usable, items, fitted, bootstrap=0).value)
+        variants.append(("model (fit), offset in the camera's frame",
+                         dataclasses.replace(fitted.straight(), path_offset=world), "free"))
+    for name, scene, timing in variants:
+        readings[name], seconds[name] = model_readings(scene, valid, timing, name, args.processes)
     base_readings, temperatures = baseline_readings(items, train, valid)
     readings.update(base_readings)
     summary, scores = summaries(readings, valid, args.resamples)
