@@ -11,8 +11,9 @@ subjects x 73 analysed scenarios, ``repeats`` seeds; ``nuts``: NUTS (2 chains) o
 ``compare``: ``fit_food_trucks`` by SVI: PSIS-LOO of every model, 4-fold CV over subjects and
 over scenarios. Held-out figures are on folds disjoint from the fits; nothing was tuned on them
 (the priors and SVI steps were set before any held-out number was computed; the table's lower
-end was moved from beta 0.1 to 0.001 after a NUTS diagnostic on the full Experiment 1 data, not
-after a held-out figure).
+end was moved from beta 0.1 to 0.001, and the model changed to standardized predictions with each
+subject's beta summed over the table's nodes, after NUTS diagnostics on the full Experiment 1
+data, not after a held-out figure).
 """
 
 from __future__ import annotations
@@ -91,19 +92,26 @@ def worst_sites(idata, k: int = 6) -> list:
     return sorted(rows, key=lambda row: -row[1])[:k]
 
 
-def part_nuts(draws_path: str | None = None) -> dict:
+def part_nuts(draws_path: str | None = None, samples: int = 500) -> dict:
     data, _, ratings = _exp1_ratings()
     tables, c_table, _ = cpu(lambda: build_tables(1, data, ratings, ("btom",)))
     svi, c_svi, _ = cpu(lambda: fit_svi(ratings, tables["btom"], steps=1500, seed=0))
-    nuts, c_nuts, w_nuts = cpu(lambda: fit_nuts(ratings, tables["btom"], warmup=300, samples=500, chains=2,
-                                                init=svi, seed=0, progress=True))
+    nuts, c_nuts, w_nuts = cpu(lambda: fit_nuts(ratings, tables["btom"], warmup=300, samples=samples,
+                                                chains=2, init=svi, seed=0, progress=True))
     d = derived(nuts.flat())
     if draws_path:
         torch.save(nuts.draws, draws_path)
+    chains = d["log_beta"].reshape(nuts.diagnostics["chains"], -1, d["log_beta"].shape[-1])
     return {"table_cpu_s": c_table, "svi_cpu_s": c_svi, "nuts_cpu_s": c_nuts, "nuts_wall_s": w_nuts,
             "diagnostics": nuts.diagnostics, "group_beta": float(d["group_log_beta"].exp().mean()),
+            "group_beta_chains": [float(v) for v in
+                                  d["group_log_beta"].exp().reshape(len(chains), -1).mean(1)],
+            "beta_sd": float(nuts.flat()["beta_sd"].mean()),
             "worst_sites": worst_sites(nuts.idata),
-            "subject_log_beta": [round(float(v), 3) for v in d["log_beta"].mean(0)]}
+            "subject_log_beta": [round(float(v), 3) for v in d["log_beta"].mean(0)],
+            "subject_log_beta_chains": [[round(float(v), 3) for v in c.mean(0)] for c in chains],
+            "subject_below_-1.5_chains": [[round(float(v), 3) for v in (c < -1.5).double().mean(0)]
+                                          for c in chains]}
 
 
 def part_compare(experiment: int) -> dict:
@@ -124,6 +132,7 @@ def main() -> None:
     p.add_argument("--exp2", action="store_true", help="also the comparison of Experiment 2")
     p.add_argument("--json", default="/tmp/bench_fit_food_trucks.json")
     p.add_argument("--draws", default=None, help="save NUTS's draws (torch.save) to this file")
+    p.add_argument("--samples", type=int, default=500, help="NUTS samples per chain (after 300 warm-up)")
     args = p.parse_args()
     torch.set_num_threads(1)
     out = {}
@@ -133,7 +142,7 @@ def main() -> None:
         elif part == "svi":
             out["svi"] = part_svi(args.repeats)
         elif part == "nuts":
-            out["nuts"] = part_nuts(args.draws)
+            out["nuts"] = part_nuts(args.draws, args.samples)
         elif part == "compare":
             out["compare_exp1"] = part_compare(1)
             if args.exp2:

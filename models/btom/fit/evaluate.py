@@ -21,7 +21,7 @@ import math
 import numpy as np
 import torch
 
-from .hierarchical import Fit, derived, log_likelihood
+from .hierarchical import Fit, derived, log_likelihood, model_predictions
 from .ratings import SCALES, Ratings
 
 __all__ = ["expected_ratings", "pointwise_unit_log_lik", "psis_loo", "cross_validate", "summary_r",
@@ -55,10 +55,12 @@ def expected_ratings(fit: Fit, ratings: Ratings, table, *, new_subjects: int = 0
         values = {k: v[i:i + DRAW_CHUNK] for k, v in flat.items()}
         if new_subjects:
             values = _new_subjects(values, new_subjects, gen, fit.uses_beta)
+            if fit.uses_beta and fit.marginal:
+                values = _to_nodes(values, table)
         d = derived(values, fit.uses_beta)
         log_beta = (d["log_beta"] if fit.uses_beta
                     else torch.zeros(d["offset"].shape[:-1], dtype=torch.float64))
-        m = (table(log_beta) - centre) / spread                                      # (c, n, C)
+        m = model_predictions(table, log_beta, centre, spread, fit.standardize)       # (c, n, C)
         eta = d["offset"][..., qcol] + d["log_scale"][..., qcol].exp() * m
         cut = d["cutpoints"][..., qcol, :][:, None]                                   # (c, 1, C, L-1)
         e = _expected(eta, cut, lowest)                                                # (c, n, C)
@@ -79,6 +81,13 @@ def _new_subjects(values: dict, m: int, gen: torch.Generator, uses_beta: bool) -
     return out
 
 
+def _to_nodes(values: dict, table) -> dict:
+    """The marginal model's group draws of log beta rounded to the nearest node (its prior)."""
+    mu, sd = values["beta_mu"][:, None], values["beta_sd"][:, None]
+    i = ((mu + sd * values["beta_z"] - table.x[0]) / table.h).round().clamp(0, len(table.x) - 1).long()
+    return dict(values, beta_z=(table.x[i] - mu) / sd)
+
+
 def pointwise_unit_log_lik(fit: Fit, ratings: Ratings, table) -> tuple[np.ndarray, np.ndarray]:
     """log p(ratings of unit u | draw) for every (subject, scenario) unit with ratings.
 
@@ -90,7 +99,7 @@ def pointwise_unit_log_lik(fit: Fit, ratings: Ratings, table) -> tuple[np.ndarra
     parts = []
     for i in range(0, chains * draws, DRAW_CHUNK):
         values = {k: v[i:i + DRAW_CHUNK] for k, v in flat.items()}
-        ll = log_likelihood(values, ratings, table)                                  # (c, N)
+        ll = log_likelihood(values, ratings, table, fit.standardize)                 # (c, N)
         parts.append(torch.zeros(ll.shape[0], len(units), dtype=torch.float64).index_add_(1, inverse, ll))
     return units.numpy(), torch.cat(parts).reshape(chains, draws, len(units)).numpy()
 

@@ -167,12 +167,17 @@ def test_ordinal_likelihood_and_expected_rating_match_the_closed_form(btom_predi
     values = {k: v[0, :1] for k, v in fit.draws.items()}
     ll = log_likelihood(values, ratings, table)[0]
     d = derived(values)
-    from ppl_ige.models.btom.fit.ratings import CENTRE_SPREAD
+
+    def standardized(i, col, q):
+        """The prediction at subject i's beta standardized over quantity q's columns (numpy)."""
+        row = table(d["log_beta"][0, i:i + 1])[0].numpy()
+        width = len(SCENARIOS) * 3
+        block = row[q * width:(q + 1) * width]
+        return (row[col] - block.mean()) / block.std()
 
     for n in (0, 7, ratings.n - 1):
         i, col, q = int(ratings.subject[n]), int(ratings.column[n]), int(ratings.quantity[n])
-        c, s = CENTRE_SPREAD[ratings.quantities[q]]
-        m = (table(d["log_beta"][0, i:i + 1])[0, col] - c) / s
+        m = standardized(i, col, q)
         eta = d["offset"][0, i, q] + d["log_scale"][0, i, q].exp() * m
         cuts = torch.cat([torch.tensor([-np.inf]), d["cutpoints"][0, q], torch.tensor([np.inf])])
         k = int(ratings.y[n])
@@ -181,8 +186,7 @@ def test_ordinal_likelihood_and_expected_rating_match_the_closed_form(btom_predi
     one = Fit("svi", {k: v[:, :1] for k, v in fit.draws.items()}, True)
     e = expected_ratings(one, ratings, table)
     i, col, q = 1, 4, 0
-    c, s = CENTRE_SPREAD["desire"]
-    m = (table(d["log_beta"][0, i:i + 1])[0, col] - c) / s
+    m = standardized(i, col, q)
     eta = d["offset"][0, i, q] + d["log_scale"][0, i, q].exp() * m
     cuts = torch.cat([torch.tensor([-np.inf]), d["cutpoints"][0, q], torch.tensor([np.inf])])
     probs = torch.sigmoid(cuts[1:] - eta) - torch.sigmoid(cuts[:-1] - eta)
@@ -195,14 +199,14 @@ def test_svi_and_nuts_recover_simulated_betas(btom_predictor):
     beta lies in NUTS's 95% interval for at least 3 of 4, and NUTS has no divergences."""
     from scipy.stats import spearmanr
 
-    table = BetaTable(btom_predictor, nodes=13)
+    table = BetaTable(btom_predictor)
     truth = [0.3, 0.8, 2.0, 5.0]
     people = _simulated_people(table, truth, seed=1)
     ratings = Ratings.from_people(people, range(1, 79), ("desire", "belief"))
     svi = fit_svi(ratings, table, steps=400, draws=200, seed=0)
     svi_beta = derived(svi.flat())["log_beta"].exp()
     assert spearmanr(svi_beta.mean(0).numpy(), truth).statistic >= 0.8
-    nuts = fit_nuts(ratings, table, warmup=40, samples=60, chains=2, init=svi, seed=0)
+    nuts = fit_nuts(ratings, table, warmup=100, samples=60, chains=2, init=svi, seed=0)
     beta = derived(nuts.flat())["log_beta"].exp()
     lo, hi = torch.quantile(beta, torch.tensor([0.025, 0.975], dtype=torch.float64), dim=0)
     inside = ((lo <= torch.tensor(truth)) & (torch.tensor(truth) <= hi)).sum()
@@ -331,15 +335,90 @@ def test_the_amplitude_parameterization_is_the_same_model(btom_predictor):
     people = _simulated_people(table, [0.05, 3.0])
     ratings = Ratings.from_people(people, range(1, 79), ("desire", "belief"))
     centre, spread = ratings.centre_spread()
-    fit = fit_svi(ratings, table, steps=5, draws=2, amplitude=True)
+    fit = fit_svi(ratings, table, steps=5, draws=2, amplitude=True, standardize=False, marginal=False)
     assert "scale_z" in fit.draws and "scale_amp" not in fit.draws
     values = {k: v[0, 0] for k, v in fit.draws.items()}
     shifted = dict(values, scale_amp=values["scale_z"] + amplitude_shift(values, table, centre, spread,
                                                                           ratings.quantities))
     del shifted["scale_z"]
     args = (ratings, table, centre, spread)
-    plain = poutine.trace(poutine.condition(ratings_model, values)).get_trace(*args).log_prob_sum()
-    amp = poutine.trace(poutine.condition(ratings_model, shifted)).get_trace(*args, amplitude=True)
+    plain = poutine.trace(poutine.condition(ratings_model, values)).get_trace(
+        *args, standardize=False, marginal=False).log_prob_sum()
+    amp = poutine.trace(poutine.condition(ratings_model, shifted)).get_trace(*args, amplitude=True,
+                                                                            standardize=False, marginal=False)
     amp = amp.log_prob_sum()
     assert abs(float(plain) - float(amp)) < 1e-8 * abs(float(plain))
     assert float(amplitude_shift(values, table, centre, spread, ratings.quantities).abs().max()) > 0.1
+
+
+def test_node_weights_are_the_group_normal_rounded_to_the_nodes():
+    """P(x_g) is the normal's mass between the midpoints (scipy's CDF or survival differences), the end
+    nodes taking the tails; finite with finite slopes (against central differences) far in
+    either tail, where the plain differences round to 0."""
+    from scipy.stats import norm
+
+    from ppl_ige.models.btom.fit.marginal import node_log_weights
+
+    x = torch.linspace(np.log(0.001), np.log(40.0), 43, dtype=torch.float64)
+    edges = np.concatenate([[-np.inf], ((x[1:] + x[:-1]) / 2).numpy(), [np.inf]])
+    for mu, sd in ((0.4, 1.1), (-5.0, 0.3), (2.9, 2.5)):
+        t = lambda v: torch.tensor(v, dtype=torch.float64)
+        got = node_log_weights(x, t(mu), t(sd))
+        lo, hi = edges[:-1], edges[1:]
+        ref = np.where(lo > mu, norm.sf(lo, mu, sd) - norm.sf(hi, mu, sd),
+                       norm.cdf(hi, mu, sd) - norm.cdf(lo, mu, sd))
+        big = ref > 1e-12
+        assert np.allclose(got.exp().numpy()[big], ref[big], rtol=1e-9, atol=0)
+        assert abs(float(torch.logsumexp(got, 0))) < 1e-12
+    mu = torch.tensor(3.5, dtype=torch.float64, requires_grad=True)
+    sd = torch.tensor(0.15, dtype=torch.float64, requires_grad=True)
+    w = torch.linspace(-1, 1, 43, dtype=torch.float64)
+    out = node_log_weights(x, mu, sd)
+    assert torch.isfinite(out).all() and float(out.detach().min()) < -1000
+    (gm, gs) = torch.autograd.grad((out * w).sum(), (mu, sd))
+    h = 1e-6
+    f = lambda m, s: float((node_log_weights(x, torch.tensor(m, dtype=torch.float64),
+                                             torch.tensor(s, dtype=torch.float64)) * w).sum())
+    assert abs(float(gm) - (f(3.5 + h, 0.15) - f(3.5 - h, 0.15)) / (2 * h)) < 1e-5 * max(1, abs(float(gm)))
+    assert abs(float(gs) - (f(3.5, 0.15 + h) - f(3.5, 0.15 - h)) / (2 * h)) < 1e-5 * max(1, abs(float(gs)))
+
+
+def test_the_marginal_model_sums_each_subjects_beta_over_the_nodes(btom_predictor):
+    """The marginal model's likelihood (the factor "y") against a brute-force sum: at every node,
+    every rating's ordered-logistic log-probability (``log_likelihood``, Pyro's OrderedLogistic,
+    the table interpolated there) summed per subject, weighted by scipy's normal masses; and its
+    draws of beta follow that sum's conditional (total variation < 0.04 over 4000 draws)."""
+    from pyro import poutine
+    from scipy.special import logsumexp
+    from scipy.stats import norm
+
+    from ppl_ige.models.btom.fit.hierarchical import ratings_model, with_beta_draws
+
+    table = BetaTable(btom_predictor, nodes=9)
+    people = _simulated_people(table, [0.05, 1.0, 6.0])
+    ratings = Ratings.from_people(people, range(1, 79), ("desire", "belief"))
+    fit = fit_svi(ratings, table, steps=30, draws=2)
+    values = {k: v[0, 0] for k, v in fit.draws.items()}
+    centre, spread = ratings.centre_spread()
+    trace = poutine.trace(poutine.condition(ratings_model, values)).get_trace(ratings, table, centre, spread)
+    trace.compute_log_prob()
+    got = float(trace.nodes["y"]["log_prob_sum"])
+    mu, sd = float(values["beta_mu"]), float(values["beta_sd"])
+    x = table.x.numpy()
+    edges = np.concatenate([[-np.inf], (x[1:] + x[:-1]) / 2, [np.inf]])
+    log_w = np.log(np.diff(norm.cdf(edges, mu, sd)))
+    n = len(ratings.subjects)
+    per_node = np.zeros((len(x), n))
+    for g, xg in enumerate(x):
+        at = dict(values, beta_z=torch.full((n,), (xg - mu) / sd, dtype=torch.float64))
+        ll = log_likelihood(at, ratings, table)
+        per_node[g] = torch.zeros(n, dtype=torch.float64).index_add_(0, ratings.subject, ll).numpy()
+    ref = logsumexp(log_w[:, None] + per_node, 0).sum()
+    assert abs(got - ref) < 1e-8 * abs(ref)
+    posterior = np.exp(log_w[:, None] + per_node - logsumexp(log_w[:, None] + per_node, 0))   # (G, n)
+    many = {k: v[None].expand((4000,) + v.shape) for k, v in values.items() if k != "beta_z"}
+    drawn = derived(with_beta_draws(many, ratings, table, seed=3))["log_beta"]                # (4000, n)
+    index = ((drawn - table.x[0]) / table.h).round().long()
+    for i in range(n):
+        freq = np.bincount(index[:, i].numpy(), minlength=len(x)) / 4000
+        assert 0.5 * np.abs(freq - posterior[:, i]).sum() < 0.04
