@@ -88,12 +88,10 @@ def main(argv=None):
     for d, found in zip(demos, half_way_offsets(demos, items, scene)):
         if found is None:
             continue
-        r, g = found
+        r, g, length = found
         u, s = reach_frame(g, scene.up)
-        start = np.asarray(scene.placed(d.observed).start)
         P = np.eye(3) - np.outer(g, g)
-        rows.append({"item": d.item, "Pr": P @ r, "P": P, "u": u, "s": s,
-                     "d": float(np.linalg.norm(items[d.item] - start))})
+        rows.append({"item": d.item, "Pr": P @ r, "P": P, "u": u, "s": s, "d": length})
     print(f"{len(rows)} train reaches that get half way (of {len(demos)}); RMS error of P_g r, cm")
     print("| form | numbers | in sample | leave one item out | per held-out item ("
           + ", ".join(names) + ") |")

@@ -42,9 +42,9 @@ __all__ = ["half_way_offsets", "mid_path_offset", "mid_path_bend", "MidPathOffse
 
 
 def half_way_offsets(demos, targets, scene):
-    """Per demonstration ``(r (3,), ĝ (3,))``: where the hand is, from the start, when it has come
-    half way along the line to its item, and the line's direction; None for a reach that never
-    gets half way (it is then left out).
+    """Per demonstration ``(r (3,), ĝ (3,), d)``: where the hand is, from the start, when it has
+    come half way along the line to its item, the line's direction and its length (metres); None
+    for a reach that never gets half way (it is then left out).
 
     :param demos: :class:`~.person_data.Demonstration` s (``observed`` in metres, ``item``).
     :param targets: (K, 3) the items, metres.
@@ -72,13 +72,13 @@ def half_way_offsets(demos, targets, scene):
         else:
             w = (0.5 - lam[k - 1]) / (lam[k] - lam[k - 1])
             r = seen[k - 1] + w * (seen[k] - seen[k - 1]) - s
-        out.append((r, g))
+        out.append((r, g, length))
     return out
 
 
 def _solve(pairs, weights=None) -> np.ndarray:
     A, b = np.zeros((3, 3)), np.zeros(3)
-    for i, (r, g) in enumerate(pairs):
+    for i, (r, g, _) in enumerate(pairs):
         w = 1.0 if weights is None else weights[i]
         P = np.eye(3) - np.outer(g, g)
         A += w * P
@@ -157,13 +157,9 @@ def mid_path_bend(demos, targets, scene, bootstrap: int = 200, seed: int = 0) ->
     """
     found = half_way_offsets(demos, targets, scene)
     rows = []
-    for d, p in zip(demos, found):
-        if p is None:
-            continue
-        r, g = p
-        s = np.asarray(scene.placed(np.asarray(d.observed, dtype=float)).start)
+    for r, g, length in (p for p in found if p is not None):
         u, side = reach_frame(g, scene.up)
-        rows.append((float(np.linalg.norm(np.asarray(targets[d.item], dtype=float) - s)), (r @ u, r @ side)))
+        rows.append((length, (r @ u, r @ side)))
     if len(rows) < 2:
         raise ValueError(f"the path's bend needs at least two reaches that get half way, got {len(rows)}")
     value = _solve_bend(rows)
