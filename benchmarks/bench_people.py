@@ -36,8 +36,9 @@ import time
 import numpy as np
 
 from ppl_ige.models.btom.data import load_exp1, load_exp2, load_motion_heuristic, load_people
-from ppl_ige.models.btom.people.against import _select, analysed_scenarios, exp2_in_release_order
+from ppl_ige.models.btom.people.against import analysed_scenarios, exp2_in_release_order
 from ppl_ige.models.btom.people.comparison import DEFAULT_BETA, MODELS, compare_with_people
+from ppl_ige.models.btom.people.resampling import _select
 from ppl_ige.models.btom.people.synthetic import INTERVALS, coverage, noise_levels
 from ppl_ige.models.btom.trucks.experiment import run_experiment1
 from ppl_ige.threads import torch_threads

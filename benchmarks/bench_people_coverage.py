@@ -57,14 +57,14 @@ import time
 import numpy as np
 from scipy.stats import norm
 
-from ppl_ige.models.btom.people.against import (
+from ppl_ige.models.btom.people.against import bootstrap_summaries
+from ppl_ige.models.btom.people.attenuation import bootstrap_reliability, corrected_r
+from ppl_ige.models.btom.people.resampling import (
     _summarize,
     _weighted_means,
-    bootstrap_summaries,
     scenario_weights,
     weighted_pearson,
 )
-from ppl_ige.models.btom.people.attenuation import bootstrap_reliability, corrected_r
 from ppl_ige.models.btom.people.synthetic import noise_levels, synthetic_people, true_correlation
 
 METHODS = ("basic", "BC", "BCa", "studentized-z", "corrected basic", "corrected BC")
