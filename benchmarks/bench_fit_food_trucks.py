@@ -92,12 +92,12 @@ def worst_sites(idata, k: int = 6) -> list:
     return sorted(rows, key=lambda row: -row[1])[:k]
 
 
-def part_nuts(draws_path: str | None = None, samples: int = 500, chains: int = 2) -> dict:
+def part_nuts(draws_path: str | None = None, samples: int = 500, chains: int = 2, seed: int = 0) -> dict:
     data, _, ratings = _exp1_ratings()
     tables, c_table, _ = cpu(lambda: build_tables(1, data, ratings, ("btom",)))
-    svi, c_svi, _ = cpu(lambda: fit_svi(ratings, tables["btom"], steps=1500, seed=0))
+    svi, c_svi, _ = cpu(lambda: fit_svi(ratings, tables["btom"], steps=1500, seed=seed))
     nuts, c_nuts, w_nuts = cpu(lambda: fit_nuts(ratings, tables["btom"], warmup=300, samples=samples,
-                                                chains=chains, init=svi, seed=0, progress=True))
+                                                chains=chains, init=svi, seed=seed, progress=True))
     d = derived(nuts.flat())
     if draws_path:
         torch.save(nuts.draws, draws_path)
@@ -134,6 +134,7 @@ def main() -> None:
     p.add_argument("--draws", default=None, help="save NUTS's draws (torch.save) to this file")
     p.add_argument("--samples", type=int, default=500, help="NUTS samples per chain (after 300 warm-up)")
     p.add_argument("--chains", type=int, default=2, help="NUTS chains, run one after the other")
+    p.add_argument("--seed", type=int, default=0, help="the seed of NUTS and of the SVI fit it starts from")
     args = p.parse_args()
     torch.set_num_threads(1)
     out = {}
@@ -143,7 +144,7 @@ def main() -> None:
         elif part == "svi":
             out["svi"] = part_svi(args.repeats)
         elif part == "nuts":
-            out["nuts"] = part_nuts(args.draws, args.samples, args.chains)
+            out["nuts"] = part_nuts(args.draws, args.samples, args.chains, args.seed)
         elif part == "compare":
             out["compare_exp1"] = part_compare(1)
             if args.exp2:
