@@ -108,11 +108,12 @@ class ViaOffsetReachTask(ReachTask):
         ``goals`` (N, 3): ``offset`` for every reach, or ``bend`` in each reach's frame (module
         docstring; zero for a reach of zero length or along ``up``)."""
         start, goals = np.asarray(start, dtype=float), np.asarray(goals, dtype=float)
+        return self._offsets(*_unit_lines(goals - start))
+
+    def _offsets(self, g, d) -> np.ndarray:
+        """``L_g`` (N, 3) from each reach's unit direction ``g`` (N, 3) and length ``d`` (N, 1)."""
         if self.bend is None:
-            return np.broadcast_to(self.offset, start.shape)
-        line = goals - start
-        d = np.linalg.norm(line, axis=-1, keepdims=True)
-        g = np.divide(line, d, out=np.zeros_like(line), where=d > 1e-12)
+            return np.broadcast_to(self.offset, g.shape)
         u = self.up - (g @ self.up)[:, None] * g
         n = np.linalg.norm(u, axis=-1, keepdims=True)
         u = np.divide(u, n, out=np.zeros_like(u), where=n > 1e-9)
@@ -126,16 +127,14 @@ class ViaOffsetReachTask(ReachTask):
         T = X.shape[1] - 1
         tv = self.via_frame(T)
         p0 = body.site_positions(X[:, 0], self.site)[:, 0]
-        line = self._flat[idx] - p0
-        norm = np.linalg.norm(line, axis=-1, keepdims=True)
-        g = np.divide(line, norm, out=np.zeros_like(line), where=norm > 1e-12)
+        g, norm = _unit_lines(self._flat[idx] - p0)
         proj = np.eye(3)[None] - g[:, :, None] * g[:, None, :]
         if self.scaling == "none":
             u = np.full(len(idx), self.via_weight)
         else:
             floor = 0.01 if self.tolerance is None else self.tolerance
             u = self.via_weight / np.maximum(norm[:, 0], floor) ** 2
-        return tv, proj, p0 + self.offsets(p0, self._flat[idx]), u
+        return tv, proj, p0 + self._offsets(g, norm), u
 
     def cost(self, body, X, U, idx) -> np.ndarray:
         J = super().cost(body, X, U, idx)
@@ -157,3 +156,9 @@ class ViaOffsetReachTask(ReachTask):
         lx[:, tv, :nv] += 2 * u[:, None] * np.einsum("nkq,nk->nq", Jac, e)
         lxx[:, tv, :nv, :nv] += 2 * u[:, None, None] * np.einsum("nkq,nkl,nlr->nqr", Jac, proj, Jac)
         return lx, lu, lxx, luu, lux
+
+
+def _unit_lines(line):
+    """``(ĝ (N, 3), d (N, 1))``: each line's unit direction (zero for a zero line) and length."""
+    d = np.linalg.norm(line, axis=-1, keepdims=True)
+    return np.divide(line, d, out=np.zeros_like(line), where=d > 1e-12), d
