@@ -18,7 +18,7 @@ Parts (all by default):
   per interval method the coverage of the true r with its Clopper-Pearson 95% interval, the
   misses below and above, the median width.
 * ``held-out``: every model against people in both experiments (``compare_with_people``): r at
-  the authors' beta with the crossed basic interval and where r sits in its bootstrap, the
+  the authors' beta with the crossed basic-t interval and where r sits in its bootstrap, the
   in-sample best beta, and the best beta fitted on one half of the subjects (10 seeded halvings,
   each both ways), on all but one fold of scenarios (Experiment 1: the seven groups; Experiment
   2: each scenario), and on both, scored on the held-out subjects / scenarios, beside the
@@ -125,7 +125,7 @@ def timing(args):
           f"{spread(whole / all_three, 1)}, (b)/(models at 20 betas) = "
           f"{spread(whole / wall('(b) of which the models'), 3)}, (c)/(a BToM) = {spread(stats / btom, 4)}")
     said = "identical in all" if same else "DIFFERENT between the"
-    print(f"BToM against people, Experiment 1 (r, 95% basic CI; {said} repeats): "
+    print(f"BToM against people, Experiment 1 (r, 95% basic-t CI; {said} repeats): "
           + "; ".join(f"{q} {r:.3f} {_fmt(ci)}" for q, r, ci in runs[0]["btom"]))
 
 
@@ -176,7 +176,7 @@ def held_out(args):
                                          motion_heuristic=heuristic)
         print(f"\n## Experiment {experiment}: {len(people.subjects)} subjects, {len(comparison.scenarios)} "
               f"scenarios, reported beta {DEFAULT_BETA[experiment]} (the authors' fit to all these people)\n")
-        print("| model | quantity | r at the authors' beta, 95% basic CI | boot rank of r | in-sample best "
+        print("| model | quantity | r at the authors' beta, 95% basic-t CI | boot rank of r | in-sample best "
               "beta (CI), r | held-out subjects: r (range) / authors' beta | held-out scenarios: r / "
               "authors' beta | held-out both: r (range) / authors' beta |")
         print("|---|---|---|---|---|---|---|---|")

@@ -37,10 +37,19 @@ the summaries estimated from the subjects by the jackknife, recomputed in every 
   about the bootstrap world's parameter, which is the observed r (the resampled subjects' population
   is the sample, whose summary is people's), ``[z_c - (z_c*(0.975) - z), z_c - (z_c*(0.025) - z)]``;
 * **corrected BC**: percentiles ``Phi(2 z0 + z_alpha)`` of ``z_c*`` shifted by ``z_c - z``,
-  ``z0 = Phi^-1(fraction of z_c* below z)``.
+  ``z0 = Phi^-1(fraction of z_c* below z)``;
+* **corrected basic-t** (``method="basic-t"``): the corrected basic interval from the replicates'
+  percentiles at ``Phi(-+ t_nu(0.975))`` in place of 2.5 and 97.5 %, ``nu`` the Satterthwaite
+  degrees of freedom of the two factors' jackknife variances
+  (``ppl_ige.models.btom.people.resampling.satterthwaite_df``): a normal-quantile interval whose
+  variance is estimated from 19 scenarios is short by the t distribution's tails, and this
+  widens it by ``t_nu(0.975) / 1.96`` (Hesterberg 2015's expanded interval, with the crossed
+  design's nu in place of n - 1). **basic-t** is the same on the uncorrected replicates.
 
 How the corrected interval is centred was chosen on other seeds (data sets ``[99, d]``, 200 x 300,
-``synthetic.coverage``); the figures here are seed 2027's data sets, as for the other intervals.
+``synthetic.coverage``), with seed 2027 its evaluation. basic-t (the library's default since) was
+chosen on seed 2027 (every design) and 3031 (Experiment 2): seed 4057 is its evaluation set
+(benchmarks/results_people_coverage.md).
 
 ``--scenario-factor k`` repeats the simulation with k times each experiment's scenarios (the
 same subjects), to show whether the shortfall shrinks as the scenario factor grows. Coverage is
@@ -60,14 +69,16 @@ from scipy.stats import norm
 from ppl_ige.models.btom.people.against import bootstrap_summaries
 from ppl_ige.models.btom.people.attenuation import bootstrap_reliability, corrected_r
 from ppl_ige.models.btom.people.resampling import (
-    _summarize,
-    _weighted_means,
+    crossed_jackknife_z,
+    satterthwaite_df,
     scenario_weights,
+    t_percentiles,
     weighted_pearson,
 )
 from ppl_ige.models.btom.people.synthetic import noise_levels, synthetic_people, true_correlation
 
-METHODS = ("basic", "BC", "BCa", "studentized-z", "corrected basic", "corrected BC")
+METHODS = ("basic", "BC", "BCa", "studentized-z", "basic-t", "corrected basic", "corrected BC",
+           "corrected basic-t")
 LEVEL = 0.95
 
 
@@ -83,20 +94,8 @@ def replicates(point, boot, predicted, seed: int) -> np.ndarray:
     return _z(weighted_pearson(boot.reshape(len(boot), -1), predicted, weights))
 
 
-def jackknife(ratings, m, experiment: int, quantity: str) -> list[np.ndarray]:
-    """Delete-one z for each factor: [(subjects,), (scenarios,)]."""
-    n, S = ratings.shape[0], ratings.shape[1]
-    leave = 1.0 - np.eye(n)                                            # (n, n) subject weights
-    subj = _summarize(_weighted_means(ratings, leave), experiment, quantity)       # (n, S, K)
-    z_subj = _z(weighted_pearson(subj.reshape(n, -1), m.ravel()))
-    full = _summarize(_weighted_means(ratings, np.ones((1, n))), experiment, quantity)[0]
-    keep = np.repeat(1.0 - np.eye(S), m.shape[1], axis=1)              # (S, S*K) scenario weights
-    z_scen = _z(weighted_pearson(full.ravel(), m.ravel(), keep))
-    return [z_subj, z_scen]
-
-
 def intervals(z_hat: float, zs: np.ndarray, jack: list[np.ndarray]) -> dict:
-    """The four intervals of the module docstring, as r."""
+    """The five uncorrected intervals of the module docstring, as r."""
     zs = zs[np.isfinite(zs)]
     alpha = (1 - LEVEL) / 2
     q = norm.ppf([alpha, 1 - alpha])
@@ -110,13 +109,15 @@ def intervals(z_hat: float, zs: np.ndarray, jack: list[np.ndarray]) -> dict:
     out["BCa"] = tuple(np.percentile(zs, 100 * norm.cdf(z0 + (z0 + q) / (1 - a * (z0 + q)))))
     var = sum((len(j) - 1) / len(j) * ((j - j.mean()) ** 2).sum() for j in jack)
     out["studentized-z"] = (z_hat + q[0] * np.sqrt(var), z_hat + q[1] * np.sqrt(var))
+    lo_t, hi_t = np.percentile(zs, t_percentiles(satterthwaite_df(jack)[0]))
+    out["basic-t"] = (2 * z_hat - hi_t, 2 * z_hat - lo_t)
     return {k: (float(np.tanh(lo)), float(np.tanh(hi))) for k, (lo, hi) in out.items()}
 
 
-def corrected_intervals(z_hat: float, zc_hat: float, zcs: np.ndarray) -> dict:
-    """The corrected estimate's two intervals (module docstring), as r: ``z_hat`` the observed
+def corrected_intervals(z_hat: float, zc_hat: float, zcs: np.ndarray, nu: float) -> dict:
+    """The corrected estimate's three intervals (module docstring), as r: ``z_hat`` the observed
     r's z (the bootstrap world's parameter), ``zc_hat`` the corrected estimate's, ``zcs`` its
-    replicates'."""
+    replicates', ``nu`` the jackknife's degrees of freedom (basic-t)."""
     zcs = zcs[np.isfinite(zcs)]
     alpha = (1 - LEVEL) / 2
     q = norm.ppf([alpha, 1 - alpha])
@@ -125,6 +126,8 @@ def corrected_intervals(z_hat: float, zc_hat: float, zcs: np.ndarray) -> dict:
                                zc_hat - (np.percentile(zcs, 100 * alpha) - z_hat))}
     frac = np.clip(np.mean(zcs < z_hat) + 0.5 * np.mean(zcs == z_hat), 0.5 / len(zcs), 1 - 0.5 / len(zcs))
     out["corrected BC"] = tuple(np.percentile(zcs, 100 * norm.cdf(2 * norm.ppf(frac) + q)) + shift)
+    lo_t, hi_t = np.percentile(zcs, t_percentiles(nu))
+    out["corrected basic-t"] = (zc_hat - (hi_t - z_hat), zc_hat - (lo_t - z_hat))
     return {k: (float(np.tanh(lo)), float(np.tanh(hi))) for k, (lo, hi) in out.items()}
 
 
@@ -132,7 +135,7 @@ def coverage(pool, params, n_subjects, n_scenarios, n_datasets, n_boot, experime
     """Per method the fraction of data sets whose interval holds the true r, misses below/above,
     median width; the truth and mean estimate (data set d as ``people_simulation.coverage``)."""
     truth = true_correlation(pool, params, experiment=experiment, quantity=quantity, seed=seed + 1)
-    cis, est, est_c = {k: [] for k in METHODS}, [], []
+    cis, est, est_c, nus = {k: [] for k in METHODS}, [], [], []
     for d in range(n_datasets):
         rng = np.random.default_rng([seed, d])
         m = pool[rng.integers(0, len(pool), n_scenarios)]
@@ -140,10 +143,12 @@ def coverage(pool, params, n_subjects, n_scenarios, n_datasets, n_boot, experime
         point, boot = bootstrap_summaries(people, quantity, people.scenarios, n_boot, d)
         z_hat = float(_z(weighted_pearson(point.ravel(), m.ravel())))
         zs = replicates(point, boot, m.ravel(), d)
-        jack = jackknife(people.ratings[quantity], m, experiment, quantity)
+        jack = crossed_jackknife_z(people, quantity, people.scenarios, m.ravel())
         rel, rel_boot = bootstrap_reliability(people, quantity, people.scenarios, n_boot, d)
         zc_hat, zcs = _z(corrected_r(np.tanh(z_hat), rel)), _z(corrected_r(np.tanh(zs), rel_boot))
-        for k, ci in {**intervals(z_hat, zs, jack), **corrected_intervals(z_hat, zc_hat, zcs)}.items():
+        nu = satterthwaite_df(jack)[0]
+        nus.append(nu)
+        for k, ci in {**intervals(z_hat, zs, jack), **corrected_intervals(z_hat, zc_hat, zcs, nu)}.items():
             cis[k].append(ci)
         est.append(np.tanh(z_hat))
         est_c.append(float(corrected_r(np.tanh(z_hat), rel)))
@@ -154,6 +159,7 @@ def coverage(pool, params, n_subjects, n_scenarios, n_datasets, n_boot, experime
         rows[k] = {"coverage": p, "se": float(np.sqrt(p * (1 - p) / n_datasets)),
                    "below": float(np.mean(hi < truth)), "above": float(np.mean(lo > truth)),
                    "width": float(np.median(hi - lo))}
+    rows["nu"] = np.percentile(nus, [5, 50, 95])
     return truth, float(np.mean(est)), float(np.nanmean(est_c)), rows
 
 
@@ -227,7 +233,7 @@ def main():
     ap.add_argument("--design", action="append", default=None,
                     help="only the designs whose label contains this (repeatable; e.g. 'Exp. 1')")
     ap.add_argument("--seed", type=int, default=2027,
-                    help="the data sets' seed (2027: the reported evaluation set; others for checks)")
+                    help="the data sets' seed (2027, 3031: basic-t's tuning sets; 4057: its evaluation)")
     ap.add_argument("--datasets", type=int, default=1000)
     ap.add_argument("--boot", type=int, default=1000)
     ap.add_argument("--scenario-factor", type=int, action="append", default=None,
@@ -245,6 +251,7 @@ def main():
     print("\n| design | subjects x scenarios | true r | mean r / corrected | interval | coverage +- MC se "
           "| misses below / above | median width |")
     print("|---|---|---|---|---|---|---|---|")
+    nus = []
     for label, experiment, quantity, m, ratings in _designs(args.data):
         if args.design and not any(d in label for d in args.design):
             continue
@@ -254,11 +261,15 @@ def main():
             truth, mean_r, mean_c, rows = coverage(m, params, len(ratings), f * len(m), args.datasets,
                                                    args.boot, experiment, quantity, seed=args.seed)
             wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+            nus.append((f"{label}, {len(ratings)} x {f * len(m)}", rows.pop("nu")))
             for i, (k, row) in enumerate(rows.items()):
                 head = (f"| {label} ({wall:.0f} s wall, {cpu:.0f} s CPU) | {len(ratings)} x {f * len(m)} "
                         f"| {truth:.3f} | {mean_r:.3f} / {mean_c:.3f}" if i == 0 else "| | | |")
                 print(f"{head} | {k} | {row['coverage']:.3f} +- {row['se']:.3f} | {row['below']:.3f} / "
                       f"{row['above']:.3f} | {row['width']:.3f} |", flush=True)
+    print("\nThe basic-t intervals' degrees of freedom (the crossed jackknife's Satterthwaite nu), "
+          "median (5-95 %) over the data sets: "
+          + "; ".join(f"{name} {v[1]:.1f} ({v[0]:.1f}-{v[2]:.1f})" for name, v in nus) + ".")
 
 
 if __name__ == "__main__":

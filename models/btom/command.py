@@ -265,7 +265,7 @@ def _run_compare(args, beta: float) -> int:
         return 0
     print(f"Experiment {args.experiment}: models against {len(people.subjects)} people's judgments, "
           f"{len(comparison.scenarios)} scenarios, {args.boot} bootstrap resamples of subjects and scenarios")
-    print("  model             quantity  beta   r      95% CI (basic)    best beta (95% CI)   "
+    print("  model             quantity  beta   r      95% CI (basic-t)  best beta (95% CI)   "
           "held-out r (best beta; reported beta)")
     for model, by_quantity in comparison.stats.items():
         for q, st in by_quantity.items():

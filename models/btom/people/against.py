@@ -16,7 +16,15 @@ recomputed from the ``w``-weighted means and r is the Pearson correlation weight
 scenario drawn twice counts twice; no model rerun). The interval is the **basic** (reverse
 percentile) interval on Fisher's z = atanh(r) (Davison & Hinkley 1997, eq. 5.6):
 
-    [tanh(2 z_hat - z*_(0.975)),  tanh(2 z_hat - z*_(0.025))].
+    [tanh(2 z_hat - z*_(0.975)),  tanh(2 z_hat - z*_(0.025))],
+
+by default (``method="basic-t"``, issue 27) from the percentiles ``Phi(-+ t_nu(0.975))`` in place
+of 2.5 and 97.5 %: ``nu`` is the Satterthwaite degrees of freedom of the two factors' delete-one
+jackknife variances (:func:`.resampling.satterthwaite_df`; Experiment 2's 19 scenarios give about
+21), and the t tails widen the interval for a variance estimated from few levels (Hesterberg
+2015's expanded interval, with the crossed design's nu). Chosen by its coverage in the three
+designs on simulation seeds 2027 and 3031 and checked on seed 4057
+(benchmarks/results_people_coverage.md); ``method="basic"`` is the interval before.
 
 Basic rather than percentile because a resample's means carry the subjects' noise a second time,
 so the resampled r sit below the estimate as the estimate sits below the population's r (the
@@ -46,7 +54,16 @@ from ..data.files import (
     exp2_in_release_order,  # noqa: F401 - its old place (ppl_ige.models.btom.against_people)
 )
 from ..data.judgments import People
-from .resampling import SCALE_MIN, _bootstrap_weights, scenario_weights, subject_summary, weighted_pearson
+from .resampling import (
+    SCALE_MIN,
+    _bootstrap_weights,
+    crossed_jackknife_z,
+    satterthwaite_df,
+    scenario_weights,
+    subject_summary,
+    t_percentiles,
+    weighted_pearson,
+)
 
 __all__ = ["SCALE_MIN", "RESAMPLED", "CI_METHODS", "analysed_scenarios", "people_summary",
            "correlation_with_people", "best_beta", "bootstrap_summaries",
@@ -58,10 +75,13 @@ BETA_FREE_TOLERANCE = 1e-9
 
 RESAMPLED = ("subjects", "scenarios")
 """The random factors the bootstrap resamples by default: both."""
-CI_METHODS = ("basic", "percentile")
-"""``basic``: the reverse-percentile interval on Fisher's z (module docstring), the default;
-``percentile``: the plain 2.5-97.5% percentiles of the resampled r (the method before issue 27,
-kept for the coverage comparison)."""
+CI_METHODS = ("basic", "basic-t", "percentile")
+"""``basic``: the reverse-percentile interval on Fisher's z (module docstring);
+``basic-t`` (the default): the same from the replicates' percentiles at ``Phi(-+ t_nu(0.975))``
+in place of 2.5 and 97.5 %, nu the Satterthwaite degrees of freedom of the resampled factors' delete-one
+jackknife variances (:func:`.resampling.satterthwaite_df`), for a design with few levels of a
+factor (Experiment 2's 19 scenarios); ``percentile``: the plain 2.5-97.5% percentiles of the
+resampled r (the method before issue 27, kept for the coverage comparison)."""
 LEVEL = 0.95
 
 
@@ -152,13 +172,16 @@ def _resampled_r(point, boot, n_boot: int, seed: int, resample, predicted: np.nd
     return out
 
 
-def _interval(estimate: float, values: np.ndarray, method: str, centre: float | None = None):
+def _interval(estimate: float, values: np.ndarray, method: str, centre: float | None = None,
+              nu: float = float("inf")):
     """The 95% interval from resampled values (NaN replicates dropped): :data:`CI_METHODS`.
 
     ``centre`` is the parameter of the bootstrap's world, the value the resamples estimate (None:
     ``estimate``, a plug-in statistic's). The resamples' errors ``values - centre`` stand for the
     estimate's: basic ``[z_hat - (z*_(0.975) - z_c), z_hat - (z*_(0.025) - z_c)]`` on Fisher's z
-    (``2 z_hat - z*`` when ``centre`` is the estimate), percentile ``estimate + (q* - centre)``.
+    (``2 z_hat - z*`` when ``centre`` is the estimate), percentile ``estimate + (q* - centre)``;
+    basic-t takes the percentiles :func:`.resampling.t_percentiles` of ``nu`` in place of 2.5 and
+    97.5 % (``nu`` inf: the basic interval).
     :returns: (lo, hi), or None where no replicate is finite.
     """
     values = values[np.isfinite(values)]
@@ -169,15 +192,15 @@ def _interval(estimate: float, values: np.ndarray, method: str, centre: float | 
     if method == "percentile":
         lo, hi = np.percentile(values, [100 * alpha, 100 * (1 - alpha)]) + (estimate - centre)
         return float(lo), float(hi)
+    levels = t_percentiles(nu, LEVEL) if method == "basic-t" else [100 * alpha, 100 * (1 - alpha)]
     z_hat, z_c = np.arctanh(np.clip([estimate, centre], -1 + 1e-12, 1 - 1e-12))
-    z_lo, z_hi = np.percentile(np.arctanh(np.clip(values, -1 + 1e-12, 1 - 1e-12)),
-                               [100 * alpha, 100 * (1 - alpha)])
+    z_lo, z_hi = np.percentile(np.arctanh(np.clip(values, -1 + 1e-12, 1 - 1e-12)), levels)
     return float(np.tanh(z_hat - (z_hi - z_c))), float(np.tanh(z_hat - (z_lo - z_c)))
 
 
 def correlation_with_people(model, people: People, quantity: str, scenarios: Sequence[int] | None = None, *,
                             n_boot: int = 1000, seed: int = 0, summaries=None, resample=RESAMPLED,
-                            method: str = "basic", reliability=None) -> dict:
+                            method: str = "basic-t", reliability=None) -> dict:
     """Pearson r between a model and people's mean ratings (Baker et al. 2017), with a bootstrap
     interval over subjects and scenarios (module docstring); beside it, the correlation with the
     population's summary corrected for the subjects' noise in people's summaries (Spearman's
@@ -206,7 +229,7 @@ def correlation_with_people(model, people: People, quantity: str, scenarios: Seq
     :param summaries: :func:`bootstrap_summaries` of these people, quantity, scenarios, n_boot and
         seed, computed once by a caller comparing several models (None: computed here).
     :param resample: the factors resampled, a subset of :data:`RESAMPLED` (default both).
-    :param method: the interval, one of :data:`CI_METHODS` (default ``basic``).
+    :param method: the interval, one of :data:`CI_METHODS` (default ``basic-t``).
     :param reliability: :func:`.people.attenuation.bootstrap_reliability` of these people,
         quantity, scenarios, n_boot, seed and resample, computed once by a caller comparing
         several models (None: computed here).
@@ -214,7 +237,8 @@ def correlation_with_people(model, people: People, quantity: str, scenarios: Seq
         "ci_corrected": (lo, hi) or None}``: r over the len(scenarios) x options values, its 95%
         interval, the number of values compared, the fraction of resampled r below r (None without
         resamples), the reliability of people's summary, r corrected by it (NaN where the
-        reliability is not positive; it may exceed 1) and that estimate's 95% interval.
+        reliability is not positive; it may exceed 1) and that estimate's 95% interval; with
+        ``method="basic-t"`` also ``"nu"``, the intervals' degrees of freedom.
     """
     from .attenuation import bootstrap_reliability, corrected_r
 
@@ -230,10 +254,15 @@ def correlation_with_people(model, people: People, quantity: str, scenarios: Seq
     if n_boot == 0:
         return out
     rs = _resampled_r(point, boot, n_boot, seed, resample, predicted[None])[:, 0]
-    out["ci"] = _interval(r, rs, method)
+    nu = float("inf")
+    if method == "basic-t":
+        jackknife = crossed_jackknife_z(people, quantity, chosen, predicted)
+        nu = satterthwaite_df([j for j, f in zip(jackknife, RESAMPLED) if f in resample])[0]
+        out["nu"] = nu
+    out["ci"] = _interval(r, rs, method, nu=nu)
     if np.isfinite(r_c):
         # the bootstrap's world: its subjects' summary is people's summary, so its r is r itself
-        out["ci_corrected"] = _interval(r_c, corrected_r(rs, rel_boot), method, centre=r)
+        out["ci_corrected"] = _interval(r_c, corrected_r(rs, rel_boot), method, centre=r, nu=nu)
     finite = rs[np.isfinite(rs)]
     out["boot_rank"] = float(np.mean(finite < r)) if len(finite) else None
     return out

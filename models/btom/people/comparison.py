@@ -4,7 +4,7 @@ heuristic (from their release) as a reference row.
 
 For each model and quantity (Experiment 1: desires and beliefs; Experiment 2: the six cart
 arrangements, "world"): Pearson r with people's mean judgments over the analysed scenarios at
-one beta (:func:`.people.against.correlation_with_people`), with a 95% basic interval from a
+one beta (:func:`.people.against.correlation_with_people`), with a 95% basic-t interval from a
 bootstrap over subjects and scenarios together, and the beta of a grid that maximizes r, with
 its bootstrap interval (:func:`.people.against.best_beta`), both in-sample; and that best beta
 out of sample (:func:`.people.cv.cross_validated_beta`): fitted on half the subjects and scored

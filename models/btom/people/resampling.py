@@ -12,7 +12,8 @@ import numpy as np
 
 from ..data.judgments import People
 
-__all__ = ["SCALE_MIN", "subject_summary", "weighted_pearson", "scenario_weights"]
+__all__ = ["SCALE_MIN", "subject_summary", "weighted_pearson", "scenario_weights", "crossed_jackknife_z",
+           "satterthwaite_df", "t_percentiles"]
 
 SCALE_MIN = {(1, "belief"): 1.0, (2, "world"): 0.0}
 """The bottom of the rating scale of each quantity people rated as a distribution; these are
@@ -98,3 +99,60 @@ def scenario_weights(n_scenarios: int, n_boot: int, seed: int) -> np.ndarray:
     from ``numpy.random.default_rng([seed, 1])`` (independent of the subjects' draws, which use
     ``default_rng(seed)``)."""
     return _bootstrap_weights(n_scenarios, n_boot, [seed, 1])
+
+
+def crossed_jackknife_z(people: People, quantity: str, scenarios: Sequence[int], predicted: np.ndarray):
+    """Fisher's z = atanh(r) of people's summary with ``predicted`` (len(scenarios) * options,)
+    with each subject left out and with each scenario left out: ``[(subjects,), (scenarios,)]``,
+    the delete-one jackknife of each random factor of the crossed design."""
+    scenarios = [int(s) for s in scenarios]
+    n, S = len(people.subjects), len(scenarios)
+    predicted = np.asarray(predicted, dtype=float).ravel()
+    if n < 2 or S < 2:
+        raise ValueError(f"the jackknife needs at least 2 subjects and 2 scenarios, got {n} and {S}")
+    without_subject = subject_summary(people, quantity, scenarios, 1.0 - np.eye(n))        # (n, S, K)
+    full = subject_summary(people, quantity, scenarios, np.ones((1, n)))[0]                 # (S, K)
+    keep = np.repeat(1.0 - np.eye(S), full.shape[1], axis=1)                                 # (S, S*K)
+    clip = lambda r: np.arctanh(np.clip(r, -1 + 1e-12, 1 - 1e-12))
+    return [clip(weighted_pearson(without_subject.reshape(n, -1), predicted)),
+            clip(weighted_pearson(full.ravel(), predicted, keep))]
+
+
+def satterthwaite_df(jackknife: Sequence[np.ndarray]) -> tuple[float, float]:
+    """The degrees of freedom and variance of a statistic of crossed random factors from each
+    factor's delete-one jackknife (:func:`crossed_jackknife_z`).
+
+    Each factor f of n_f levels contributes V_f = (n_f - 1) / n_f * sum_j (z_(-j) - mean)^2 to the
+    variance (Efron & Stein 1981; the factors' contributions add, Owen 2007), estimated with
+    n_f - 1 degrees of freedom; the sum's are Satterthwaite's (1946):
+
+        nu = (sum_f V_f)^2 / sum_f (V_f^2 / (n_f - 1)).
+
+    With one factor dominating, nu is that factor's n_f - 1 (Experiment 2's 19 scenarios: 18).
+    :returns: ``(nu, sum_f V_f)``; nu is inf where the variance is 0, and NaN replicates
+    (no spread left) are dropped.
+    """
+    parts = []
+    for j in jackknife:
+        j = np.asarray(j, dtype=float)
+        j = j[np.isfinite(j)]
+        if len(j) < 2:
+            continue
+        parts.append(((len(j) - 1) / len(j) * ((j - j.mean()) ** 2).sum(), len(j) - 1))
+    variance = float(sum(v for v, _ in parts))
+    denominator = sum(v * v / d for v, d in parts)
+    return (float(variance**2 / denominator) if denominator > 0 else float("inf")), variance
+
+
+def t_percentiles(nu: float, level: float = 0.95) -> np.ndarray:
+    """The percentiles (in %) of the replicates that the basic-t interval takes in place of the
+    normal ones: ``100 Phi(-+ t_nu((1 + level) / 2))``, the normal levels with the tails of
+    Student's t on ``nu`` degrees of freedom (:func:`satterthwaite_df`; inf: the normal levels).
+    At nu = 18 and level 0.95, 1.78 and 98.22 % (an interval 7 % wider than 2.5-97.5 % for normal
+    replicates)."""
+    from scipy.stats import norm, t
+
+    if not nu > 0:
+        raise ValueError(f"degrees of freedom must be positive, got {nu}")
+    q = t.ppf((1 + level) / 2, nu) if np.isfinite(nu) else norm.ppf((1 + level) / 2)
+    return 100 * norm.cdf([-q, q])

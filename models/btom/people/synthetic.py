@@ -42,12 +42,15 @@ INTERVALS = {"two-way basic": (("subjects", "scenarios"), "basic"),
              "two-way percentile": (("subjects", "scenarios"), "percentile"),
              "subjects basic": (("subjects",), "basic"),
              "subjects percentile": (("subjects",), "percentile"),
-             "two-way corrected basic": (("subjects", "scenarios"), "basic")}
-"""The intervals compared: name -> (resampled factors, method). "two-way basic" is the default of
-:func:`.people.against.correlation_with_people`'s ``ci``; "subjects percentile" the method before
+             "two-way corrected basic": (("subjects", "scenarios"), "basic"),
+             "two-way basic-t": (("subjects", "scenarios"), "basic-t"),
+             "two-way corrected basic-t": (("subjects", "scenarios"), "basic-t")}
+"""The intervals compared: name -> (resampled factors, method). "two-way basic-t" is the default of
+:func:`.people.against.correlation_with_people`'s ``ci`` ("two-way basic" the default before its
+t tails); "subjects percentile" the method before
 issue 27; the names in :data:`CORRECTED` read its ``ci_corrected`` instead (the interval of the
 estimate corrected for the subjects' noise, :mod:`.people.attenuation`)."""
-CORRECTED = frozenset({"two-way corrected basic"})
+CORRECTED = frozenset({"two-way corrected basic", "two-way corrected basic-t"})
 
 
 @dataclass(frozen=True)

@@ -47,7 +47,7 @@ def test_weighted_pearson_is_pearson_of_the_repeated_values():
 def test_the_crossed_bootstrap_is_a_loop_over_resampled_subjects_and_scenarios(pool):
     m = pool[:20]
     people = ps.synthetic_people(m, BELIEF_LIKE, 9, np.random.default_rng(2), quantity="belief")
-    out = correlation_with_people(m, people, "belief", people.scenarios, n_boot=40, seed=5)
+    out = correlation_with_people(m, people, "belief", people.scenarios, n_boot=40, seed=5, method="basic")
     subjects = np.random.default_rng(5).integers(0, 9, size=(40, 9))
     scenarios = np.random.default_rng([5, 1]).integers(0, 20, size=(40, 20))
     ratings = people.ratings["belief"]
