@@ -196,8 +196,8 @@ def reliability_part(data_dir):
     from ppl_ige.models.btom.people.comparison import DEFAULT_BETA
 
     print("\n| quantity | subjects x scenarios | reliability: jackknife | split-half, Spearman-Brown (mean, "
-          "range over 1000 splits) | MixedLM variance components | BToM r [95% basic CI] | corrected r "
-          "[95% corrected basic CI] |")
+          "range over 1000 splits) | MixedLM variance components | BToM r [95% basic-t CI] | corrected r "
+          "[95% corrected basic-t CI] |")
     print("|---|---|---|---|---|---|---|")
     for experiment, load in ((1, load_exp1), (2, load_exp2)):
         data, people = load(data_dir), load_people(experiment, data_dir)
