@@ -7,7 +7,8 @@ diagnostics, held-out correlations and the model comparison, Experiment 1 (and 2
 Parts: ``beta``: one inference (the forward filter over the 78 scenarios at beta 2.5) against
 the batched exact predictor at the authors' 20 betas (its beta-independent preparation
 included), CPU seconds, ``repeats`` times; ``svi``: the table and SVI group fit of the 16
-subjects x 73 analysed scenarios, ``repeats`` seeds; ``nuts``: NUTS (2 chains) on the same;
+subjects x 73 analysed scenarios, ``repeats`` seeds; ``nuts``: NUTS (2 chains) on the same
+(``--seed``, ``--centred``, ``--warmup``, ``--samples``, ``--target-accept``, ``--full-mass``);
 ``compare``: ``fit_food_trucks`` by SVI: PSIS-LOO of every model, 4-fold CV over subjects and
 over scenarios. Held-out figures are on folds disjoint from the fits; nothing was tuned on them
 (the priors and SVI steps were set before any held-out number was computed; the table's lower
@@ -27,7 +28,8 @@ import torch
 
 import ppl_ige as ige
 from ppl_ige.models.btom.data import load_exp1, load_exp2, load_motion_heuristic, load_people
-from ppl_ige.models.btom.fit.hierarchical import derived, fit_nuts, fit_svi
+from ppl_ige.models.btom.fit.hierarchical import CENTRED, derived
+from ppl_ige.models.btom.fit.inference_fits import fit_nuts, fit_svi
 from ppl_ige.models.btom.fit.ratings import Ratings
 from ppl_ige.models.btom.fit.run import build_tables, fit_food_trucks, known_scenarios
 from ppl_ige.models.btom.fit.trucks_predictions import TruckPredictor
@@ -92,12 +94,16 @@ def worst_sites(idata, k: int = 6) -> list:
     return sorted(rows, key=lambda row: -row[1])[:k]
 
 
-def part_nuts(draws_path: str | None = None, samples: int = 500, chains: int = 2, seed: int = 0) -> dict:
+def part_nuts(draws_path: str | None = None, samples: int = 500, chains: int = 2, seed: int = 0,
+              centred=CENTRED, warmup: int = 300, target_accept: float = 0.85,
+              full_mass: bool = False) -> dict:
     data, _, ratings = _exp1_ratings()
     tables, c_table, _ = cpu(lambda: build_tables(1, data, ratings, ("btom",)))
-    svi, c_svi, _ = cpu(lambda: fit_svi(ratings, tables["btom"], steps=1500, seed=seed))
-    nuts, c_nuts, w_nuts = cpu(lambda: fit_nuts(ratings, tables["btom"], warmup=300, samples=samples,
-                                                chains=chains, init=svi, seed=seed, progress=True))
+    svi, c_svi, _ = cpu(lambda: fit_svi(ratings, tables["btom"], steps=1500, seed=seed, centred=centred))
+    nuts, c_nuts, w_nuts = cpu(lambda: fit_nuts(ratings, tables["btom"], warmup=warmup, samples=samples,
+                                                chains=chains, init=svi, seed=seed, progress=True,
+                                                centred=centred, target_accept=target_accept,
+                                                full_mass=full_mass))
     d = derived(nuts.flat())
     if draws_path:
         torch.save(nuts.draws, draws_path)
@@ -132,7 +138,13 @@ def main() -> None:
     p.add_argument("--exp2", action="store_true", help="also the comparison of Experiment 2")
     p.add_argument("--json", default="/tmp/bench_fit_food_trucks.json")
     p.add_argument("--draws", default=None, help="save NUTS's draws (torch.save) to this file")
-    p.add_argument("--samples", type=int, default=500, help="NUTS samples per chain (after 300 warm-up)")
+    p.add_argument("--samples", type=int, default=500, help="NUTS samples per chain (after --warmup)")
+    p.add_argument("--warmup", type=int, default=300, help="NUTS warm-up steps per chain")
+    p.add_argument("--target-accept", type=float, default=0.85, help="NUTS's target acceptance probability")
+    p.add_argument("--full-mass", action="store_true", help="NUTS with a dense mass matrix")
+    p.add_argument("--centred", choices=("none", "both", "offset", "scale"), default=None,
+                   help="the offsets' and scales' form (SVI and NUTS of --parts nuts; default: the model's, "
+                        "hierarchical.CENTRED)")
     p.add_argument("--chains", type=int, default=2, help="NUTS chains, run one after the other")
     p.add_argument("--seed", type=int, default=0, help="the seed of NUTS and of the SVI fit it starts from")
     args = p.parse_args()
@@ -144,7 +156,10 @@ def main() -> None:
         elif part == "svi":
             out["svi"] = part_svi(args.repeats)
         elif part == "nuts":
-            out["nuts"] = part_nuts(args.draws, args.samples, args.chains, args.seed)
+            centred = CENTRED if args.centred is None else {"none": False, "both": True}.get(args.centred,
+                                                                                             args.centred)
+            out["nuts"] = part_nuts(args.draws, args.samples, args.chains, args.seed, centred, args.warmup,
+                                    args.target_accept, args.full_mass)
         elif part == "compare":
             out["compare_exp1"] = part_compare(1)
             if args.exp2:

@@ -21,7 +21,8 @@ import math
 import numpy as np
 import torch
 
-from .hierarchical import Fit, derived, log_likelihood, model_predictions
+from .hierarchical import derived, log_likelihood, model_predictions
+from .inference_fits import Fit
 from .ratings import SCALES, Ratings
 
 __all__ = ["expected_ratings", "pointwise_unit_log_lik", "psis_loo", "cross_validate", "summary_r",

@@ -1,8 +1,8 @@
-"""The hierarchical model of people's ratings and its fits by Pyro's SVI and NUTS.
+"""The hierarchical model of people's ratings (its fits by Pyro's SVI and NUTS: :mod:`.inference_fits`).
 
 Each subject i has a rationality β_i (how rational it takes the agent to be) and, per
 quantity q, a rating offset a_{i,q} and scale b_{i,q} (:mod:`.ratings`), drawn from group
-distributions (non-centred, so NUTS sees a well-scaled posterior):
+distributions, written non-centred (the sites z, u, v):
 
     log β_i = μ_β + σ_β z_i,               μ_β ~ N(log 2, 1), σ_β ~ HalfNormal(1),
     a_{i,q} = σ_{a,q} u_{i,q},             σ_{a,q} ~ HalfNormal(1),
@@ -29,6 +29,17 @@ lies on the table's nodes, P(log β_i = x_g) the group normal N(μ_β, σ_β) ro
 node, and is summed out of the likelihood; z_i is not sampled, and each draw's β_i is drawn
 afterwards from its exact conditional (beta_z = (x_g - μ_β) / σ_β in the draws).
 
+The offsets and log scales can be sampled centred (``centred=True``; the default,
+:data:`CENTRED`, is the non-centred form above): a_{i,q} ~ N(0, σ_{a,q}) and log b_{i,q} ~
+N(μ_{b,q}, σ_{b,q}) are then the sites "offset" and "log_scale", and u, v are computed from them
+(the same model; a fit's draws are of u and v all the same, :func:`to_standard_sites`). Each
+subject gives about 215 ratings per quantity, so its offset and scale are pinned down by its own
+data, the regime where the centred form mixes better (Papaspiliopoulos, Roberts & Sköld 2007;
+Betancourt & Girolami 2015): on Experiment 1 NUTS's smallest bulk ESS rose from 91-269 to
+534-596 over three seeds and its CPU time fell by about a third, but R-hat < 1.01 on every seed was not
+reached either way (benchmarks/results_fit_food_trucks.md). ``centred="offset"`` or ``"scale"``
+centres one of the two.
+
 The observer's own inference over desires, beliefs and worlds is enumerated exactly inside
 μ(β) (:class:`.table.BetaTable` of the exact predictors). A model without beta (the motion
 heuristic, :class:`.table.FixedPredictions`) has no β sites.
@@ -36,10 +47,7 @@ heuristic, :class:`.table.FixedPredictions`) has no β sites.
 
 from __future__ import annotations
 
-import functools
 import math
-import time
-from dataclasses import dataclass, field
 
 import pyro
 import pyro.distributions as dist
@@ -48,14 +56,16 @@ import torch
 from .marginal import node_log_lik, node_log_weights, sample_nodes
 from .ratings import Ratings
 
-__all__ = ["ratings_model", "derived", "log_likelihood", "Fit", "fit_svi", "fit_nuts", "latent_sites",
-           "model_predictions", "standardized", "STANDARDIZE", "MARGINAL", "LOG_BETA_FLOOR",
-           "with_beta_draws"]
+__all__ = ["ratings_model", "derived", "log_likelihood", "latent_sites",
+           "model_predictions", "standardized", "STANDARDIZE", "MARGINAL", "CENTRED", "LOG_BETA_FLOOR",
+           "with_beta_draws", "centred_sites", "to_standard_sites"]
 
 STANDARDIZE = True
 """The default model: predictions standardized per beta (module docstring)."""
 MARGINAL = True
 """The default model: each subject's log beta on the table's nodes, summed out (:mod:`.marginal`)."""
+CENTRED = False
+"""The default model's form of the offsets and scales (:func:`centred_sites`)."""
 LOG_BETA_FLOOR = -25.0
 """Standardized predictions take log beta at least this (beta 1.4e-11): below, the table's
 continuation's deviations from the beta = 0 limit (like β) are lost to float64 rounding; its
@@ -86,12 +96,37 @@ def standardized(table, mu: torch.Tensor) -> torch.Tensor:
     return torch.cat(parts, -1)
 
 
-def latent_sites(table, amplitude: bool = False, marginal: bool = False) -> tuple[str, ...]:
+def centred_sites(centred: bool | str) -> tuple[bool, bool]:
+    """(offset centred, scale centred) of the option ``centred``: True (or "both"), "offset",
+    "scale", or False (neither: the non-centred sites u, v)."""
+    if centred not in (True, False, "both", "offset", "scale"):
+        raise ValueError(f"centred must be True, False, 'both', 'offset' or 'scale', got {centred!r}")
+    return centred in (True, "both", "offset"), centred in (True, "both", "scale")
+
+
+def latent_sites(table, amplitude: bool = False, marginal: bool = False,
+                 centred: bool | str = False) -> tuple[str, ...]:
     """The model's sample sites, in order (``amplitude``: "scale_amp" in place of "scale_z";
-    ``marginal``: no "beta_z", summed out). A fit's draws have the sites of the defaults."""
+    ``marginal``: no "beta_z", summed out; ``centred``: "offset" and/or "log_scale" in place of
+    "offset_z" and "scale_z", :func:`centred_sites`). A fit's draws have the sites of
+    ``latent_sites(table)`` (:func:`to_standard_sites`)."""
     beta = ("beta_mu", "beta_sd") + (() if marginal else ("beta_z",)) if table.uses_beta else ()
-    last = "scale_amp" if amplitude and table.uses_beta else "scale_z"
-    return beta + ("cut0", "log_gaps", "offset_sd", "scale_mu", "scale_sd", "offset_z", last)
+    c_offset, c_scale = centred_sites(centred)
+    last = "scale_amp" if amplitude and table.uses_beta else "log_scale" if c_scale else "scale_z"
+    return beta + ("cut0", "log_gaps", "offset_sd", "scale_mu", "scale_sd",
+                   "offset" if c_offset else "offset_z", last)
+
+
+def to_standard_sites(values: dict) -> dict:
+    """``values`` (any leading batch shape) with the centred sites turned into the standard ones:
+    u = a / σ_a ("offset" -> "offset_z") and v = (log b - μ_b) / σ_b ("log_scale" -> "scale_z")."""
+    out = dict(values)
+    if "offset" in out:
+        out["offset_z"] = out.pop("offset") / out["offset_sd"][..., None, :]
+    if "log_scale" in out:
+        mu, sd = out["scale_mu"][..., None, :], out["scale_sd"][..., None, :]
+        out["scale_z"] = (out.pop("log_scale") - mu) / sd
+    return out
 
 
 def amplitude_shift(values: dict, table, centre: torch.Tensor, spread: torch.Tensor,
@@ -107,8 +142,13 @@ def amplitude_shift(values: dict, table, centre: torch.Tensor, spread: torch.Ten
 
 
 def ratings_model(ratings: Ratings, table, centre: torch.Tensor, spread: torch.Tensor,
-                  amplitude: bool = False, standardize: bool = STANDARDIZE, marginal: bool = MARGINAL):
+                  amplitude: bool = False, standardize: bool = STANDARDIZE, marginal: bool = MARGINAL,
+                  centred: bool | str = CENTRED):
     """The generative model (module docstring); observes ``ratings.y``.
+
+    :param centred: sample a_{i,q} ~ N(0, σ_{a,q}) ("offset") and/or log b_{i,q} ~ N(μ_{b,q},
+        σ_{b,q}) ("log_scale") directly (:func:`centred_sites`; the same model, u = a / σ_a and
+        v = (log b - μ_b) / σ_b computed from them; Papaspiliopoulos, Roberts & Sköld 2007).
 
     :param standardize: the predictions standardized per beta (:func:`model_predictions`).
     :param marginal: log β_i on the table's nodes (the group normal rounded to the nearest
@@ -123,9 +163,10 @@ def ratings_model(ratings: Ratings, table, centre: torch.Tensor, spread: torch.T
         chains split between modes all the same (benchmarks/results_fit_food_trucks.md). Only
         without ``standardize`` (whose scale has no ridge to straighten).
     """
-    if amplitude and (standardize or marginal):
-        raise ValueError("the amplitude parameterization is of the continuous, unstandardized model "
-                         "(standardize=False, marginal=False)")
+    c_offset, c_scale = centred_sites(centred)
+    if amplitude and (standardize or marginal or c_scale):
+        raise ValueError("the amplitude parameterization is of the continuous, unstandardized, non-centred "
+                         "model (standardize=False, marginal=False, centred=False or 'offset')")
     marginal = marginal and table.uses_beta
     n, Q, L = len(ratings.subjects), len(ratings.quantities), ratings.n_levels
     f64 = lambda v: torch.tensor(v, dtype=torch.float64)
@@ -143,8 +184,16 @@ def ratings_model(ratings: Ratings, table, centre: torch.Tensor, spread: torch.T
         if table.uses_beta and not marginal:
             values["beta_z"] = pyro.sample("beta_z", dist.Normal(f64(0.0), f64(1.0)))
         standard = dist.Normal(f64(0.0), f64(1.0)).expand([n, Q]).to_event(1)
-        values["offset_z"] = pyro.sample("offset_z", standard)
-        if amplitude and table.uses_beta:
+        if c_offset:
+            offset = pyro.sample("offset", dist.Normal(f64(0.0), values["offset_sd"]).to_event(1))
+            values["offset_z"] = offset / values["offset_sd"]
+        else:
+            values["offset_z"] = pyro.sample("offset_z", standard)
+        if c_scale:
+            log_scale = pyro.sample("log_scale",
+                                    dist.Normal(values["scale_mu"], values["scale_sd"]).to_event(1))
+            values["scale_z"] = (log_scale - values["scale_mu"]) / values["scale_sd"]
+        elif amplitude and table.uses_beta:
             shift = amplitude_shift(values, table, centre, spread, ratings.quantities)
             amp = pyro.sample("scale_amp", dist.Normal(shift, f64(1.0)).to_event(1))
             values["scale_z"] = amp - shift
@@ -228,160 +277,13 @@ def log_likelihood(values: dict, ratings: Ratings, table, standardize: bool = ST
     return dist.OrderedLogistic(eta, cut).log_prob(ratings.y)
 
 
-@dataclass
-class Fit:
-    """A fit: posterior draws of every site and how they were made.
-
-    :param method: "svi" or "nuts".
-    :param draws: site -> (chains, draws, ...) tensor (SVI: one chain of draws from the guide).
-    :param uses_beta: whether the model has beta sites.
-    :param diagnostics: NUTS: ``{"divergences", "r_hat_max", "ess_bulk_min", "chains", "warmup",
-        "samples"}``; SVI: ``{"elbo_final", "steps", "guide"}``.
-    :param timing_s: wall seconds of the fit.
-    :param idata: an ``arviz.InferenceData`` of the draws (for summaries and plots).
-    :param standardize, marginal: the model's options (:func:`ratings_model`).
-    """
-
-    method: str
-    draws: dict
-    uses_beta: bool
-    diagnostics: dict = field(default_factory=dict)
-    timing_s: float = 0.0
-    idata: object = field(default=None, repr=False)
-    guide: object = field(default=None, repr=False)
-    standardize: bool = STANDARDIZE
-    marginal: bool = MARGINAL
-
-    def flat(self) -> dict:
-        """site -> (chains x draws, ...)."""
-        return {k: v.reshape((-1,) + v.shape[2:]) for k, v in self.draws.items()}
+_FITTING = ("Fit", "fit_svi", "fit_nuts")
 
 
-def _model_args(ratings: Ratings, table):
-    centre, spread = ratings.centre_spread()
-    return ratings, table, centre, spread
+def __getattr__(name: str):
+    """The fits (:mod:`.inference_fits`, which imports this module) under their old address."""
+    if name in _FITTING:
+        from . import inference_fits
 
-
-def _standard(values: dict, ratings: Ratings, table, options: dict, seed: int) -> dict:
-    """The sites' values with "scale_amp" (``amplitude=True``) turned back into "scale_z", and
-    with "beta_z" drawn from its conditional (``marginal=True``, :func:`with_beta_draws`)."""
-    if options["marginal"] and table.uses_beta:
-        return with_beta_draws(values, ratings, table, options["standardize"], seed)
-    if "scale_amp" not in values:
-        return values
-    centre, spread = ratings.centre_spread()
-    out = dict(values)
-    out["scale_z"] = out.pop("scale_amp") - amplitude_shift(out, table, centre, spread, ratings.quantities)
-    return out
-
-
-def fit_svi(ratings: Ratings, table, *, steps: int = 2000, lr: float = 0.02, draws: int = 1000,
-            seed: int = 0, progress: bool = False, guide: str | None = None, amplitude: bool = False,
-            standardize: bool = STANDARDIZE, marginal: bool = MARGINAL) -> Fit:
-    """Stochastic variational inference (``pyro.infer.SVI``, ``Trace_ELBO``, Adam with a
-    decaying rate) with a multivariate normal guide (``AutoMultivariateNormal``; ``AutoNormal``
-    above 400 latent dimensions, e.g. Experiment 2's 176 subjects).
-
-    :param steps: optimization steps; ``draws``: posterior draws taken from the guide.
-    :param guide: "mvn" or "normal" (default: by the latent dimension).
-    :param amplitude: fit :func:`ratings_model` with ``amplitude`` (the draws are returned in
-        the standard sites all the same; needs ``standardize=False, marginal=False``).
-    :param standardize, marginal: the model's options (:func:`ratings_model`); with ``marginal``
-        the guide is over the continuous sites and each draw's beta is drawn from its
-        conditional given them (:func:`with_beta_draws`).
-    """
-    from pyro.infer import SVI, Trace_ELBO
-    from pyro.infer.autoguide import AutoMultivariateNormal, AutoNormal, init_to_median
-    from tqdm import tqdm
-
-    if guide not in (None, "mvn", "normal"):
-        raise ValueError(f"guide must be 'mvn' or 'normal', got {guide!r}")
-    pyro.clear_param_store()
-    pyro.set_rng_seed(seed)
-    args = _model_args(ratings, table)
-    n_latent = (len(ratings.subjects) * (1 + 2 * len(ratings.quantities))
-                + len(ratings.quantities) * (ratings.n_levels + 2))
-    guide = guide or ("mvn" if n_latent <= 400 else "normal")
-    options = {"amplitude": amplitude, "standardize": standardize, "marginal": marginal}
-    model = functools.partial(ratings_model, **options)
-    auto = (AutoMultivariateNormal if guide == "mvn" else AutoNormal)(model,
-                                                                     init_loc_fn=init_to_median(num_samples=15))
-    optim = pyro.optim.ClippedAdam({"lr": lr, "lrd": 0.1 ** (1.0 / steps)})
-    svi = SVI(model, auto, optim, Trace_ELBO())
-    t0 = time.perf_counter()
-    losses = []
-    for _ in tqdm(range(steps), desc="SVI", disable=not progress, leave=False):
-        losses.append(svi.step(*args))
-    with torch.no_grad():
-        samples = [auto(*args) for _ in range(draws)]
-        out = _standard({k: torch.stack([s[k] for s in samples]) for k in latent_sites(table, amplitude,
-                                                                                        marginal)},
-                        ratings, table, options, seed)
-    out = {k: out[k][None] for k in latent_sites(table)}
-    tail = losses[-max(1, steps // 10):]
-    return Fit("svi", out, table.uses_beta, {"elbo_final": -float(sum(tail) / len(tail)), "steps": steps,
-                                             "guide": guide, **options},
-               time.perf_counter() - t0, guide=auto, standardize=standardize, marginal=marginal)
-
-
-def fit_nuts(ratings: Ratings, table, *, warmup: int = 300, samples: int = 500, chains: int = 2,
-             seed: int = 0,
-             progress: bool = False, init: Fit | None = None, target_accept: float = 0.85,
-             svi_steps: int = 1500, amplitude: bool = False, standardize: bool = STANDARDIZE,
-             marginal: bool = MARGINAL) -> Fit:
-    """The No-U-Turn sampler (``pyro.infer.NUTS``, ``MCMC``) on the model preconditioned by an
-    SVI fit's multivariate normal guide (``NeuTraReparam``, Hoffman et al. 2019: the sampler
-    moves in the guide's whitened coordinates, where the posterior is close to a standard
-    normal, so warm-up finds a large step size at once). ``chains`` chains run one after
-    another, each from its own seed and a draw of the guide.
-
-    :param init: the SVI fit (with an "mvn" guide, of the same ``amplitude``) to precondition
-        with; None (or another kind) fits one with ``svi_steps`` steps.
-    :param amplitude: sample :func:`ratings_model` with ``amplitude`` (draws returned in the
-        standard sites); ``standardize``, ``marginal``: as :func:`fit_svi`'s (with ``marginal`` the
-        sampler moves in the continuous sites only; R-hat and ESS include the drawn betas).
-    :returns: the draws with R-hat, bulk ESS (ArviZ: rank-normalized split R-hat) and the
-        number of divergent transitions after warm-up.
-    """
-    import arviz as az
-    from pyro import poutine
-    from pyro.infer import MCMC, NUTS
-    from pyro.infer.reparam import NeuTraReparam
-
-    t0 = time.perf_counter()
-    options = {"amplitude": amplitude, "standardize": standardize, "marginal": marginal}
-    if (init is None or init.guide is None or init.diagnostics.get("guide") != "mvn"
-            or any(init.diagnostics.get(k, False) != v for k, v in options.items())):
-        init = fit_svi(ratings, table, steps=svi_steps, seed=seed, progress=progress, guide="mvn", draws=10,
-                       **options)
-    args = _model_args(ratings, table)
-    names, sampled = latent_sites(table), latent_sites(table, amplitude, marginal)
-    per_chain, diverging = [], []
-    for c in range(chains):
-        pyro.set_rng_seed(seed + 1000 * c)
-        neutra = NeuTraReparam(init.guide.requires_grad_(False))
-        model = poutine.reparam(functools.partial(ratings_model, **options), config=lambda _: neutra)
-        kernel = NUTS(model, target_accept_prob=target_accept, jit_compile=True, ignore_jit_warnings=True)
-        mcmc = MCMC(kernel, num_samples=samples, warmup_steps=warmup, disable_progbar=not progress)
-        mcmc.run(*args)
-        latent = next(v for k, v in mcmc.get_samples().items() if k.endswith("_shared_latent"))
-        with torch.no_grad():       # one draw at a time: a batch dimension would collide with the plates
-            one = [neutra.transform_sample(z) for z in latent]
-            chain = _standard({k: torch.stack([o[k] for o in one]) for k in sampled}, ratings, table, options,
-                              seed + 1000 * c)
-            per_chain.append({k: chain[k] for k in names})
-        flags = torch.zeros(samples, dtype=torch.bool)
-        for idx in mcmc.diagnostics()["divergences"]["chain 0"]:
-            flags[idx] = True
-        diverging.append(flags)
-    draws = {k: torch.stack([s[k] for s in per_chain]) for k in names}
-    idata = az.from_dict(posterior={k: v.numpy() for k, v in draws.items()},
-                         sample_stats={"diverging": torch.stack(diverging).numpy()})
-    rhat, ess = az.rhat(idata), az.ess(idata)
-    diagnostics = {"divergences": int(torch.stack(diverging).sum()), "chains": chains, "warmup": warmup,
-                   "samples": samples, "preconditioner": "NeuTraReparam(AutoMultivariateNormal)",
-                   **options,
-                   "r_hat_max": float(max(float(rhat[v].max()) for v in rhat.data_vars)),
-                   "ess_bulk_min": float(min(float(ess[v].min()) for v in ess.data_vars))}
-    return Fit("nuts", draws, table.uses_beta, diagnostics, time.perf_counter() - t0, idata,
-               standardize=standardize, marginal=marginal)
+        return getattr(inference_fits, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -21,7 +21,8 @@ import torch
 
 from ..model_names import FIT_MODELS, MODELS, MOTION_HEURISTIC
 from .evaluate import cross_validate, psis_loo
-from .hierarchical import MARGINAL, STANDARDIZE, Fit, derived, fit_nuts, fit_svi
+from .hierarchical import CENTRED, MARGINAL, STANDARDIZE, derived
+from .inference_fits import Fit, fit_nuts, fit_svi
 from .ratings import Ratings
 from .table import BETA_RANGE, NODES, BetaTable, FixedPredictions
 
@@ -210,6 +211,6 @@ def fit_food_trucks(experiment: int, people, data, *, model: str = "btom", metho
     settings = {"svi_steps": svi_steps, "draws": draws, "warmup": warmup, "samples": samples,
                 "chains": chains,
                 "nodes": nodes, "seed": seed, "folds": folds, "models": list(compare),
-                "standardize": STANDARDIZE, "marginal": MARGINAL}
+                "standardize": STANDARDIZE, "marginal": MARGINAL, "centred": CENTRED}
     return FoodTruckFit(experiment, model, method, ratings, tables, fits, loo, held_out, settings,
                         {"tables": t1 - t0, "fits": t2 - t1, "cross_validation": t3 - t2, "total": t3 - t0})

@@ -135,8 +135,9 @@ def test_cart_predictions_equal_enumeration(plans):
     assert torch.allclose(slopes["world"], fd, atol=1e-7, rtol=1e-5)
 
 
-def _simulated_people(table, betas, seed=0, log_scale=2.0) -> People:
-    """Ratings drawn from the ordinal model at known subject betas (offset 0, scale e^2)."""
+def _simulated_people(table, betas, seed=0, log_scale=2.0, offset=0.0) -> People:
+    """Ratings drawn from the ordinal model at known subject betas (offset 0, scale e^2; or each
+    subject's ``offset`` and ``log_scale``, (n,) sequences)."""
     from ppl_ige.models.btom.fit.ratings import CENTRE_SPREAD
 
     gen = torch.Generator().manual_seed(seed)
@@ -147,7 +148,9 @@ def _simulated_people(table, betas, seed=0, log_scale=2.0) -> People:
     for q in table.quantities:
         width = table.n_scenarios * table.n_options[q]
         c, s = CENTRE_SPREAD[q]
-        eta = np.exp(log_scale) * (preds[:, start:start + width] - c) / s
+        eta = (torch.as_tensor(offset, dtype=torch.float64).reshape(-1, 1)
+               + torch.as_tensor(log_scale, dtype=torch.float64).reshape(-1, 1).exp()
+               * (preds[:, start:start + width] - c) / s)
         p_le = torch.sigmoid(cut - eta[..., None])
         edges = [torch.zeros_like(eta)[..., None], p_le, torch.ones_like(eta)[..., None]]
         probs = torch.diff(torch.cat(edges, -1))
@@ -193,26 +196,33 @@ def test_ordinal_likelihood_and_expected_rating_match_the_closed_form(btom_predi
     assert abs(float(e[i, col]) - float((probs * torch.arange(1, 8)).sum())) < 1e-10
 
 
-def test_svi_and_nuts_recover_simulated_betas(btom_predictor):
+@pytest.mark.parametrize("centred", (False, True))
+def test_svi_and_nuts_recover_simulated_betas(btom_predictor, centred):
     """Four simulated subjects, betas 0.3 .. 5 (where the predictions still move with beta):
     SVI's and NUTS's posterior means order them as the truth does (Spearman >= 0.8), each true
-    beta lies in NUTS's 95% interval for at least 3 of 4, and NUTS has no divergences."""
+    beta lies in NUTS's 95% interval for at least 3 of 4, and NUTS has no divergences; with the
+    offsets and scales non-centred and centred. The centred form's subjects differ in offset and
+    scale (the regime it is for), and it may diverge twice in 120 draws: with 4 subjects the group
+    sds' posterior reaches down to 0, where the centred form has its funnel (1 divergence here; 12
+    with identical subjects, whose group sds are 0)."""
     from scipy.stats import spearmanr
 
     table = BetaTable(btom_predictor)
     truth = [0.3, 0.8, 2.0, 5.0]
-    people = _simulated_people(table, truth, seed=1)
+    differ = dict(offset=[-0.8, 0.3, 0.9, -0.2], log_scale=[1.5, 2.0, 2.5, 1.8]) if centred else {}
+    people = _simulated_people(table, truth, seed=1, **differ)
     ratings = Ratings.from_people(people, range(1, 79), ("desire", "belief"))
-    svi = fit_svi(ratings, table, steps=400, draws=200, seed=0)
+    svi = fit_svi(ratings, table, steps=400, draws=200, seed=0, centred=centred)
     svi_beta = derived(svi.flat())["log_beta"].exp()
     assert spearmanr(svi_beta.mean(0).numpy(), truth).statistic >= 0.8
-    nuts = fit_nuts(ratings, table, warmup=100, samples=60, chains=2, init=svi, seed=0)
+    nuts = fit_nuts(ratings, table, warmup=100, samples=60, chains=2, init=svi, seed=0, centred=centred)
+    assert nuts.diagnostics["centred"] == centred and set(nuts.draws) >= {"offset_z", "scale_z"}
     beta = derived(nuts.flat())["log_beta"].exp()
     lo, hi = torch.quantile(beta, torch.tensor([0.025, 0.975], dtype=torch.float64), dim=0)
     inside = ((lo <= torch.tensor(truth)) & (torch.tensor(truth) <= hi)).sum()
     assert int(inside) >= 3
     assert spearmanr(beta.mean(0).numpy(), truth).statistic >= 0.8
-    assert nuts.diagnostics["divergences"] == 0
+    assert nuts.diagnostics["divergences"] <= (2 if centred else 0)
     loo = psis_loo(nuts, ratings, table)
     assert loo["n_units"] == len(truth) * len(SCENARIOS) and np.isfinite(loo["elpd"])
 
@@ -335,7 +345,8 @@ def test_the_amplitude_parameterization_is_the_same_model(btom_predictor):
     people = _simulated_people(table, [0.05, 3.0])
     ratings = Ratings.from_people(people, range(1, 79), ("desire", "belief"))
     centre, spread = ratings.centre_spread()
-    fit = fit_svi(ratings, table, steps=5, draws=2, amplitude=True, standardize=False, marginal=False)
+    fit = fit_svi(ratings, table, steps=5, draws=2, amplitude=True, standardize=False, marginal=False,
+                  centred=False)
     assert "scale_z" in fit.draws and "scale_amp" not in fit.draws
     values = {k: v[0, 0] for k, v in fit.draws.items()}
     shifted = dict(values, scale_amp=values["scale_z"] + amplitude_shift(values, table, centre, spread,
@@ -343,9 +354,9 @@ def test_the_amplitude_parameterization_is_the_same_model(btom_predictor):
     del shifted["scale_z"]
     args = (ratings, table, centre, spread)
     plain = poutine.trace(poutine.condition(ratings_model, values)).get_trace(
-        *args, standardize=False, marginal=False).log_prob_sum()
-    amp = poutine.trace(poutine.condition(ratings_model, shifted)).get_trace(*args, amplitude=True,
-                                                                            standardize=False, marginal=False)
+        *args, standardize=False, marginal=False, centred=False).log_prob_sum()
+    amp = poutine.trace(poutine.condition(ratings_model, shifted)).get_trace(
+        *args, amplitude=True, centred=False, standardize=False, marginal=False)
     amp = amp.log_prob_sum()
     assert abs(float(plain) - float(amp)) < 1e-8 * abs(float(plain))
     assert float(amplitude_shift(values, table, centre, spread, ratings.quantities).abs().max()) > 0.1
@@ -400,7 +411,8 @@ def test_the_marginal_model_sums_each_subjects_beta_over_the_nodes(btom_predicto
     fit = fit_svi(ratings, table, steps=30, draws=2)
     values = {k: v[0, 0] for k, v in fit.draws.items()}
     centre, spread = ratings.centre_spread()
-    trace = poutine.trace(poutine.condition(ratings_model, values)).get_trace(ratings, table, centre, spread)
+    trace = poutine.trace(poutine.condition(ratings_model, values)).get_trace(ratings, table, centre, spread,
+                                                                               centred=False)
     trace.compute_log_prob()
     got = float(trace.nodes["y"]["log_prob_sum"])
     mu, sd = float(values["beta_mu"]), float(values["beta_sd"])
@@ -414,7 +426,7 @@ def test_the_marginal_model_sums_each_subjects_beta_over_the_nodes(btom_predicto
         ll = log_likelihood(at, ratings, table)
         per_node[g] = torch.zeros(n, dtype=torch.float64).index_add_(0, ratings.subject, ll).numpy()
     ref = logsumexp(log_w[:, None] + per_node, 0).sum()
-    assert abs(got - ref) < 1e-8 * abs(ref)
+    assert abs(got - ref) < 1e-6 * abs(ref)         # the node block is float32 (marginal.node_log_lik)
     posterior = np.exp(log_w[:, None] + per_node - logsumexp(log_w[:, None] + per_node, 0))   # (G, n)
     many = {k: v[None].expand((4000,) + v.shape) for k, v in values.items() if k != "beta_z"}
     drawn = derived(with_beta_draws(many, ratings, table, seed=3))["log_beta"]                # (4000, n)
@@ -422,3 +434,53 @@ def test_the_marginal_model_sums_each_subjects_beta_over_the_nodes(btom_predicto
     for i in range(n):
         freq = np.bincount(index[:, i].numpy(), minlength=len(x)) / 4000
         assert 0.5 * np.abs(freq - posterior[:, i]).sum() < 0.04
+
+
+@pytest.mark.parametrize("centred", ("both", "offset", "scale"))
+@pytest.mark.parametrize("marginal", (True, False))
+def test_the_centred_model_is_the_same_model(btom_predictor, centred, marginal):
+    """``ratings_model(centred=...)`` samples a = sigma_a u and/or log b = mu_b + sigma_b v in place of
+    u, v: at matching values its log joint density is the non-centred one's less the change of
+    variables' log Jacobian, n sum_q log sigma_{a,q} (offsets) and n sum_q log sigma_{b,q}
+    (scales); the draws come back in the standard sites exactly (``to_standard_sites``), and the
+    option refuses unknown values and the amplitude form."""
+    from pyro import poutine
+
+    from ppl_ige.models.btom.fit.hierarchical import ratings_model, to_standard_sites
+
+    table = BetaTable(btom_predictor, nodes=9)
+    people = _simulated_people(table, [0.2, 1.0, 4.0])
+    ratings = Ratings.from_people(people, range(1, 79), ("desire", "belief"))
+    centre, spread = ratings.centre_spread()
+    fit = fit_svi(ratings, table, steps=5, draws=2, marginal=marginal, centred=centred)
+    assert {"offset_z", "scale_z"} <= set(fit.draws) and not {"offset", "log_scale"} & set(fit.draws)
+    values = {k: v[0, 0] for k, v in fit.draws.items() if not (marginal and k == "beta_z")}
+    d = derived(dict(values, beta_z=fit.draws["beta_z"][0, 0]))
+    raw = dict(values)
+    if centred in ("both", "offset"):
+        raw["offset"] = d["offset"]
+        del raw["offset_z"]
+    if centred in ("both", "scale"):
+        raw["log_scale"] = d["log_scale"]
+        del raw["scale_z"]
+    back = to_standard_sites(raw)
+    assert set(back) == set(values)
+    for k in values:
+        assert torch.allclose(back[k], values[k], rtol=1e-12, atol=1e-12), k
+    args = (ratings, table, centre, spread)
+    log_joint = lambda v, **kw: float(poutine.trace(poutine.condition(ratings_model, v)).get_trace(
+        *args, marginal=marginal, **kw).log_prob_sum())
+    plain, moved = log_joint(values, centred=False), log_joint(raw, centred=centred)
+    n = len(ratings.subjects)
+    jacobian = 0.0
+    if centred in ("both", "offset"):
+        jacobian += n * float(values["offset_sd"].log().sum())
+    if centred in ("both", "scale"):
+        jacobian += n * float(values["scale_sd"].log().sum())
+    assert abs(jacobian) > 0.1
+    assert abs(moved - (plain - jacobian)) < 1e-9 * abs(plain)
+    with pytest.raises(ValueError, match="centred must be"):
+        fit_svi(ratings, table, steps=1, draws=1, centred="z")
+    with pytest.raises(ValueError, match="non-centred"):
+        ratings_model(*args, amplitude=True, standardize=False, marginal=False, centred="scale")
+
