@@ -21,7 +21,7 @@ import math
 import numpy as np
 import torch
 
-from .hierarchical import derived, log_likelihood, model_predictions
+from .generative import derived, log_likelihood, model_predictions
 from .inference_fits import Fit
 from .ratings import SCALES, Ratings
 

@@ -1,8 +1,8 @@
-"""The hierarchical model's fits (:mod:`.hierarchical`) by Pyro's SVI and NUTS.
+"""The hierarchical model's fits (:mod:`.generative`) by Pyro's SVI and NUTS.
 
 SVI fits a multivariate normal guide (``AutoMultivariateNormal``) by the ELBO; NUTS (Hoffman &
 Gelman 2014) samples the model preconditioned by that guide (``NeuTraReparam``, Hoffman et al.
-2019). Both return the draws in the standard sites (:func:`.hierarchical.latent_sites` of the
+2019). Both return the draws in the standard sites (:func:`.generative.latent_sites` of the
 defaults) whatever form was sampled: amplitude, centred or marginal (:func:`_standard`).
 """
 
@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import pyro
 import torch
 
-from .hierarchical import (
+from .generative import (
     CENTRED,
     MARGINAL,
     STANDARDIZE,
@@ -41,7 +41,7 @@ class Fit:
         "samples"}``; SVI: ``{"elbo_final", "steps", "guide"}``.
     :param timing_s: wall seconds of the fit.
     :param idata: an ``arviz.InferenceData`` of the draws (for summaries and plots).
-    :param standardize, marginal, centred: the model's options (:func:`.hierarchical.ratings_model`).
+    :param standardize, marginal, centred: the model's options (:func:`.generative.ratings_model`).
     """
 
     method: str
@@ -67,8 +67,8 @@ def _model_args(ratings: Ratings, table):
 
 def _standard(values: dict, ratings: Ratings, table, options: dict, seed: int) -> dict:
     """The sites' values with "scale_amp" (``amplitude=True``) turned back into "scale_z", the
-    centred sites into the standard ones (:func:`.hierarchical.to_standard_sites`), and with
-    "beta_z" drawn from its conditional (``marginal=True``, :func:`.hierarchical.with_beta_draws`)."""
+    centred sites into the standard ones (:func:`.generative.to_standard_sites`), and with
+    "beta_z" drawn from its conditional (``marginal=True``, :func:`.generative.with_beta_draws`)."""
     values = to_standard_sites(values)
     if options["marginal"] and table.uses_beta:
         return with_beta_draws(values, ratings, table, options["standardize"], seed)
@@ -91,7 +91,7 @@ def fit_svi(ratings: Ratings, table, *, steps: int = 2000, lr: float = 0.02, dra
     :param guide: "mvn" or "normal" (default: by the latent dimension).
     :param amplitude: fit :func:`ratings_model` with ``amplitude`` (the draws are returned in
         the standard sites all the same; needs ``standardize=False, marginal=False``).
-    :param standardize, marginal, centred: the model's options (:func:`.hierarchical.ratings_model`);
+    :param standardize, marginal, centred: the model's options (:func:`.generative.ratings_model`);
         with ``marginal``
         the guide is over the continuous sites and each draw's beta is drawn from its
         conditional given them (:func:`with_beta_draws`).
@@ -144,7 +144,7 @@ def fit_nuts(ratings: Ratings, table, *, warmup: int = 300, samples: int = 500, 
 
     :param init: the SVI fit (with an "mvn" guide, of the same options) to precondition
         with; None (or another kind) fits one with ``svi_steps`` steps.
-    :param amplitude: sample :func:`.hierarchical.ratings_model` with ``amplitude`` (draws returned
+    :param amplitude: sample :func:`.generative.ratings_model` with ``amplitude`` (draws returned
         in the standard sites); ``standardize``, ``marginal``, ``centred``: as :func:`fit_svi`'s (with
         ``marginal`` the sampler moves in the continuous sites only; R-hat and ESS are of the
         standard sites, the drawn betas included).

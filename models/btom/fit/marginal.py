@@ -2,7 +2,7 @@
 
 NUTS on a continuous log β_i split its chains between two modes of some subjects' β (a
 near-random observer, β ≈ 0.03, against β ≈ 0.5), whatever the parameterization: with the
-predictions standardized per beta (:func:`.hierarchical.model_predictions`), the profile of a
+predictions standardized per beta (:func:`.generative.model_predictions`), the profile of a
 subject's log joint in log β (its offset and scale maximized) still has two maxima, up to 15 nats
 apart with a deeper valley between (benchmarks/results_fit_food_trucks.md). A mode in one
 dimension need not be sampled: this module puts log β_i on the table's G nodes x_g, the group

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .hierarchical import derived
+from .generative import derived
 
 __all__ = ["fit_idata", "plot_trace", "plot_subject_betas"]
 

@@ -4,10 +4,10 @@ held-out evaluation and a model comparison; what ``ppl-ige fit food-trucks`` run
 Steps: read and check the ratings (:class:`.ratings.Ratings`); for each model compared, build
 its exact predictor over the rated scenarios (:class:`.trucks_predictions.TruckPredictor`,
 :class:`.carts_predictions.CartPredictor`, one plan per model) and tabulate it in log beta
-(:class:`.table.BetaTable`); fit the hierarchical model (:mod:`.hierarchical`) by SVI or NUTS
-to each; compare them by PSIS-LOO (:func:`.evaluate.psis_loo`, ``arviz.compare``); and
-cross-validate the chosen model over subjects and over scenarios (:func:`.evaluate.cross_validate`,
-by SVI whatever the main method, for time).
+(:class:`.table.BetaTable`); fit the hierarchical model (:mod:`.generative`) by SVI or NUTS
+(:mod:`.inference_fits`) to each; compare them by PSIS-LOO (:func:`.evaluate.psis_loo`,
+``arviz.compare``); and cross-validate the chosen model over subjects and over scenarios
+(:func:`.evaluate.cross_validate`, by SVI whatever the main method, for time).
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ import torch
 
 from ..model_names import FIT_MODELS, MODELS, MOTION_HEURISTIC
 from .evaluate import cross_validate, psis_loo
-from .hierarchical import CENTRED, MARGINAL, STANDARDIZE, derived
+from .generative import CENTRED, MARGINAL, STANDARDIZE, derived
 from .inference_fits import Fit, fit_nuts, fit_svi
 from .ratings import Ratings
 from .table import BETA_RANGE, NODES, BetaTable, FixedPredictions
