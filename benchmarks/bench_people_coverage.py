@@ -66,13 +66,12 @@ import time
 import numpy as np
 from scipy.stats import norm
 
-from ppl_ige.models.btom.people.against import bootstrap_summaries
+from ppl_ige.models.btom.people.against import _interval, bootstrap_summaries
 from ppl_ige.models.btom.people.attenuation import bootstrap_reliability, corrected_r
 from ppl_ige.models.btom.people.resampling import (
     crossed_jackknife_z,
     satterthwaite_df,
     scenario_weights,
-    t_percentiles,
     weighted_pearson,
 )
 from ppl_ige.models.btom.people.synthetic import noise_levels, synthetic_people, true_correlation
@@ -94,7 +93,7 @@ def replicates(point, boot, predicted, seed: int) -> np.ndarray:
     return _z(weighted_pearson(boot.reshape(len(boot), -1), predicted, weights))
 
 
-def intervals(z_hat: float, zs: np.ndarray, jack: list[np.ndarray]) -> dict:
+def intervals(z_hat: float, zs: np.ndarray, jack: list[np.ndarray], nu: float) -> dict:
     """The five uncorrected intervals of the module docstring, as r."""
     zs = zs[np.isfinite(zs)]
     alpha = (1 - LEVEL) / 2
@@ -109,9 +108,9 @@ def intervals(z_hat: float, zs: np.ndarray, jack: list[np.ndarray]) -> dict:
     out["BCa"] = tuple(np.percentile(zs, 100 * norm.cdf(z0 + (z0 + q) / (1 - a * (z0 + q)))))
     var = sum((len(j) - 1) / len(j) * ((j - j.mean()) ** 2).sum() for j in jack)
     out["studentized-z"] = (z_hat + q[0] * np.sqrt(var), z_hat + q[1] * np.sqrt(var))
-    lo_t, hi_t = np.percentile(zs, t_percentiles(satterthwaite_df(jack)[0]))
-    out["basic-t"] = (2 * z_hat - hi_t, 2 * z_hat - lo_t)
-    return {k: (float(np.tanh(lo)), float(np.tanh(hi))) for k, (lo, hi) in out.items()}
+    out = {k: (float(np.tanh(lo)), float(np.tanh(hi))) for k, (lo, hi) in out.items()}
+    out["basic-t"] = _interval(float(np.tanh(z_hat)), np.tanh(zs), "basic-t", nu=nu)      # the library's
+    return out
 
 
 def corrected_intervals(z_hat: float, zc_hat: float, zcs: np.ndarray, nu: float) -> dict:
@@ -126,9 +125,10 @@ def corrected_intervals(z_hat: float, zc_hat: float, zcs: np.ndarray, nu: float)
                                zc_hat - (np.percentile(zcs, 100 * alpha) - z_hat))}
     frac = np.clip(np.mean(zcs < z_hat) + 0.5 * np.mean(zcs == z_hat), 0.5 / len(zcs), 1 - 0.5 / len(zcs))
     out["corrected BC"] = tuple(np.percentile(zcs, 100 * norm.cdf(2 * norm.ppf(frac) + q)) + shift)
-    lo_t, hi_t = np.percentile(zcs, t_percentiles(nu))
-    out["corrected basic-t"] = (zc_hat - (hi_t - z_hat), zc_hat - (lo_t - z_hat))
-    return {k: (float(np.tanh(lo)), float(np.tanh(hi))) for k, (lo, hi) in out.items()}
+    out = {k: (float(np.tanh(lo)), float(np.tanh(hi))) for k, (lo, hi) in out.items()}
+    out["corrected basic-t"] = _interval(float(np.tanh(zc_hat)), np.tanh(zcs), "basic-t",     # the library's
+                                         centre=float(np.tanh(z_hat)), nu=nu)
+    return out
 
 
 def coverage(pool, params, n_subjects, n_scenarios, n_datasets, n_boot, experiment, quantity, seed=2027):
@@ -148,7 +148,8 @@ def coverage(pool, params, n_subjects, n_scenarios, n_datasets, n_boot, experime
         zc_hat, zcs = _z(corrected_r(np.tanh(z_hat), rel)), _z(corrected_r(np.tanh(zs), rel_boot))
         nu = satterthwaite_df(jack)[0]
         nus.append(nu)
-        for k, ci in {**intervals(z_hat, zs, jack), **corrected_intervals(z_hat, zc_hat, zcs, nu)}.items():
+        both = {**intervals(z_hat, zs, jack, nu), **corrected_intervals(z_hat, zc_hat, zcs, nu)}
+        for k, ci in both.items():
             cis[k].append(ci)
         est.append(np.tanh(z_hat))
         est_c.append(float(corrected_r(np.tanh(z_hat), rel)))
