@@ -7,8 +7,9 @@ diagnostics, held-out correlations and the model comparison, Experiment 1 (and 2
 Parts: ``beta``: one inference (the forward filter over the 78 scenarios at beta 2.5) against
 the batched exact predictor at the authors' 20 betas (its beta-independent preparation
 included), CPU seconds, ``repeats`` times; ``svi``: the table and SVI group fit of the 16
-subjects x 73 analysed scenarios, ``repeats`` seeds; ``nuts``: NUTS (2 chains) on the same
-(``--seed``, ``--centred``, ``--warmup``, ``--samples``, ``--target-accept``, ``--full-mass``);
+subjects x 73 analysed scenarios, ``repeats`` seeds; ``nuts``: NUTS (``--chains``, at once in
+``--processes`` workers) on the same (``--seed``, ``--centred``, ``--warmup``, ``--samples``,
+``--target-accept``, ``--full-mass``);
 ``compare``: ``fit_food_trucks`` by SVI: PSIS-LOO of every model, 4-fold CV over subjects and
 over scenarios. Held-out figures are on folds disjoint from the fits; nothing was tuned on them
 (the priors and SVI steps were set before any held-out number was computed; the table's lower
@@ -96,19 +97,22 @@ def worst_sites(idata, k: int = 6) -> list:
 
 def part_nuts(draws_path: str | None = None, samples: int = 500, chains: int = 2, seed: int = 0,
               centred=CENTRED, warmup: int = 300, target_accept: float = 0.85,
-              full_mass: bool = False) -> dict:
+              full_mass: bool = False, processes: int | None = None) -> dict:
+    wall0 = time.perf_counter()
     data, _, ratings = _exp1_ratings()
     tables, c_table, _ = cpu(lambda: build_tables(1, data, ratings, ("btom",)))
     svi, c_svi, _ = cpu(lambda: fit_svi(ratings, tables["btom"], steps=1500, seed=seed, centred=centred))
     nuts, c_nuts, w_nuts = cpu(lambda: fit_nuts(ratings, tables["btom"], warmup=warmup, samples=samples,
                                                 chains=chains, init=svi, seed=seed, progress=True,
                                                 centred=centred, target_accept=target_accept,
-                                                full_mass=full_mass))
+                                                full_mass=full_mass, processes=processes))
+    wall_total = time.perf_counter() - wall0
     d = derived(nuts.flat())
     if draws_path:
         torch.save(nuts.draws, draws_path)
     chains = d["log_beta"].reshape(nuts.diagnostics["chains"], -1, d["log_beta"].shape[-1])
     return {"table_cpu_s": c_table, "svi_cpu_s": c_svi, "nuts_cpu_s": c_nuts, "nuts_wall_s": w_nuts,
+            "nuts_workers_cpu_s": _children_cpu_s(), "wall_total_s": wall_total,
             "diagnostics": nuts.diagnostics, "group_beta": float(d["group_log_beta"].exp().mean()),
             "group_beta_chains": [float(v) for v in
                                   d["group_log_beta"].exp().reshape(len(chains), -1).mean(1)],
@@ -118,6 +122,14 @@ def part_nuts(draws_path: str | None = None, samples: int = 500, chains: int = 2
             "subject_log_beta_chains": [[round(float(v), 3) for v in c.mean(0)] for c in chains],
             "subject_below_-1.5_chains": [[round(float(v), 3) for v in (c < -1.5).double().mean(0)]
                                           for c in chains]}
+
+
+def _children_cpu_s() -> float:
+    """CPU seconds of this process's finished worker processes (the parallel chains)."""
+    import resource
+
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
 
 
 def part_compare(experiment: int) -> dict:
@@ -145,7 +157,9 @@ def main() -> None:
     p.add_argument("--centred", choices=("none", "both", "offset", "scale"), default=None,
                    help="the offsets' and scales' form (SVI and NUTS of --parts nuts; default: the model's, "
                         "hierarchical.CENTRED)")
-    p.add_argument("--chains", type=int, default=2, help="NUTS chains, run one after the other")
+    p.add_argument("--chains", type=int, default=2, help="NUTS chains")
+    p.add_argument("--processes", type=int, default=None,
+                   help="NUTS chains at once, one worker each (default: one per chain, at most the CPUs)")
     p.add_argument("--seed", type=int, default=0, help="the seed of NUTS and of the SVI fit it starts from")
     args = p.parse_args()
     torch.set_num_threads(1)
@@ -159,7 +173,7 @@ def main() -> None:
             centred = CENTRED if args.centred is None else {"none": False, "both": True}.get(args.centred,
                                                                                              args.centred)
             out["nuts"] = part_nuts(args.draws, args.samples, args.chains, args.seed, centred, args.warmup,
-                                    args.target_accept, args.full_mass)
+                                    args.target_accept, args.full_mass, args.processes)
         elif part == "compare":
             out["compare_exp1"] = part_compare(1)
             if args.exp2:

@@ -135,12 +135,14 @@ def fit_nuts(ratings: Ratings, table, *, warmup: int = 300, samples: int = 500, 
              seed: int = 0,
              progress: bool = False, init: Fit | None = None, target_accept: float = 0.85,
              svi_steps: int = 1500, amplitude: bool = False, standardize: bool = STANDARDIZE,
-             marginal: bool = MARGINAL, centred: bool | str = CENTRED, full_mass: bool = False) -> Fit:
+             marginal: bool = MARGINAL, centred: bool | str = CENTRED, full_mass: bool = False,
+             processes: int | None = None) -> Fit:
     """The No-U-Turn sampler (``pyro.infer.NUTS``, ``MCMC``) on the model preconditioned by an
     SVI fit's multivariate normal guide (``NeuTraReparam``, Hoffman et al. 2019: the sampler
     moves in the guide's whitened coordinates, where the posterior is close to a standard
-    normal, so warm-up finds a large step size at once). ``chains`` chains run one after
-    another, each from its own seed and a draw of the guide.
+    normal, so warm-up finds a large step size at once). Chain c starts from its own seed
+    (``seed + 1000 c``) and a draw of the guide; the chains run in ``processes`` forked worker
+    processes at once (:mod:`.parallel_chains`), with the same draws as one after another.
 
     :param init: the SVI fit (with an "mvn" guide, of the same options) to precondition
         with; None (or another kind) fits one with ``svi_steps`` steps.
@@ -150,13 +152,14 @@ def fit_nuts(ratings: Ratings, table, *, warmup: int = 300, samples: int = 500, 
         standard sites, the drawn betas included).
     :param target_accept: NUTS's target acceptance probability (its step-size adaptation);
         ``full_mass``: adapt a dense mass matrix in the guide's whitened coordinates (else diagonal).
+    :param processes: chains sampled at once (default: one per chain, at most the CPUs this
+        process may use; 1: one after another here; where ``fork`` is not a start method, 1).
     :returns: the draws with R-hat, bulk ESS (ArviZ: rank-normalized split R-hat) and the
         number of divergent transitions after warm-up.
     """
     import arviz as az
-    from pyro import poutine
-    from pyro.infer import MCMC, NUTS
-    from pyro.infer.reparam import NeuTraReparam
+
+    from .parallel_chains import ChainJob, run_chains
 
     t0 = time.perf_counter()
     options = {"amplitude": amplitude, "standardize": standardize, "marginal": marginal, "centred": centred}
@@ -164,35 +167,46 @@ def fit_nuts(ratings: Ratings, table, *, warmup: int = 300, samples: int = 500, 
             or any(init.diagnostics.get(k, False) != v for k, v in options.items())):
         init = fit_svi(ratings, table, steps=svi_steps, seed=seed, progress=progress, guide="mvn", draws=10,
                        **options)
-    args = _model_args(ratings, table)
-    names, sampled = latent_sites(table), latent_sites(table, amplitude, marginal, centred)
-    per_chain, diverging = [], []
-    for c in range(chains):
-        pyro.set_rng_seed(seed + 1000 * c)
-        neutra = NeuTraReparam(init.guide.requires_grad_(False))
-        model = poutine.reparam(functools.partial(ratings_model, **options), config=lambda _: neutra)
-        kernel = NUTS(model, target_accept_prob=target_accept, jit_compile=True, ignore_jit_warnings=True,
-                      full_mass=full_mass)
-        mcmc = MCMC(kernel, num_samples=samples, warmup_steps=warmup, disable_progbar=not progress)
-        mcmc.run(*args)
-        latent = next(v for k, v in mcmc.get_samples().items() if k.endswith("_shared_latent"))
-        with torch.no_grad():       # one draw at a time: a batch dimension would collide with the plates
-            one = [neutra.transform_sample(z) for z in latent]
-            chain = _standard({k: torch.stack([o[k] for o in one]) for k in sampled}, ratings, table, options,
-                              seed + 1000 * c)
-            per_chain.append({k: chain[k] for k in names})
-        flags = torch.zeros(samples, dtype=torch.bool)
-        for idx in mcmc.diagnostics()["divergences"]["chain 0"]:
-            flags[idx] = True
-        diverging.append(flags)
+    job = ChainJob(functools.partial(_sample_chain, ratings, table, init.guide, options, warmup, samples,
+                                     target_accept, full_mass), seed)
+    per_chain, diverging, used = run_chains(job, chains, processes, progress)
+    names = latent_sites(table)
     draws = {k: torch.stack([s[k] for s in per_chain]) for k in names}
     idata = az.from_dict(posterior={k: v.numpy() for k, v in draws.items()},
                          sample_stats={"diverging": torch.stack(diverging).numpy()})
     rhat, ess = az.rhat(idata), az.ess(idata)
     diagnostics = {"divergences": int(torch.stack(diverging).sum()), "chains": chains, "warmup": warmup,
                    "samples": samples, "preconditioner": "NeuTraReparam(AutoMultivariateNormal)",
-                   "target_accept": target_accept, "full_mass": full_mass, **options,
+                   "target_accept": target_accept, "full_mass": full_mass, "processes": used, **options,
                    "r_hat_max": float(max(float(rhat[v].max()) for v in rhat.data_vars)),
                    "ess_bulk_min": float(min(float(ess[v].min()) for v in ess.data_vars))}
     return Fit("nuts", draws, table.uses_beta, diagnostics, time.perf_counter() - t0, idata,
                standardize=standardize, marginal=marginal, centred=centred)
+
+
+def _sample_chain(ratings: Ratings, table, guide, options: dict, warmup: int, samples: int,
+                  target_accept: float, full_mass: bool, chain_seed: int, progress: bool = False):
+    """One NUTS chain from ``chain_seed``: (site -> (samples, ...) draws in the standard sites,
+    (samples,) bool divergent transitions)."""
+    from pyro import poutine
+    from pyro.infer import MCMC, NUTS
+    from pyro.infer.reparam import NeuTraReparam
+
+    args = _model_args(ratings, table)
+    pyro.set_rng_seed(chain_seed)
+    neutra = NeuTraReparam(guide.requires_grad_(False))
+    model = poutine.reparam(functools.partial(ratings_model, **options), config=lambda _: neutra)
+    kernel = NUTS(model, target_accept_prob=target_accept, jit_compile=True, ignore_jit_warnings=True,
+                  full_mass=full_mass)
+    mcmc = MCMC(kernel, num_samples=samples, warmup_steps=warmup, disable_progbar=not progress)
+    mcmc.run(*args)
+    latent = next(v for k, v in mcmc.get_samples().items() if k.endswith("_shared_latent"))
+    sampled = latent_sites(table, options["amplitude"], options["marginal"], options["centred"])
+    with torch.no_grad():       # one draw at a time: a batch dimension would collide with the plates
+        one = [neutra.transform_sample(z) for z in latent]
+        chain = _standard({k: torch.stack([o[k] for o in one]) for k in sampled}, ratings, table, options,
+                          chain_seed)
+    flags = torch.zeros(samples, dtype=torch.bool)
+    for idx in mcmc.diagnostics()["divergences"]["chain 0"]:
+        flags[idx] = True
+    return {k: chain[k] for k in latent_sites(table)}, flags
