@@ -29,8 +29,8 @@ import torch
 
 import ppl_ige as ige
 from ppl_ige.models.btom.data import load_exp1, load_exp2, load_motion_heuristic, load_people
-from ppl_ige.models.btom.fit.hierarchical import CENTRED, derived
-from ppl_ige.models.btom.fit.inference_fits import fit_nuts, fit_svi
+from ppl_ige.models.btom.fit.hierarchical import derived
+from ppl_ige.models.btom.fit.inference_fits import NUTS_CENTRED, NUTS_CHAINS, fit_nuts, fit_svi
 from ppl_ige.models.btom.fit.ratings import Ratings
 from ppl_ige.models.btom.fit.run import build_tables, fit_food_trucks, known_scenarios
 from ppl_ige.models.btom.fit.trucks_predictions import TruckPredictor
@@ -95,8 +95,8 @@ def worst_sites(idata, k: int = 6) -> list:
     return sorted(rows, key=lambda row: -row[1])[:k]
 
 
-def part_nuts(draws_path: str | None = None, samples: int = 500, chains: int = 2, seed: int = 0,
-              centred=CENTRED, warmup: int = 300, target_accept: float = 0.85,
+def part_nuts(draws_path: str | None = None, samples: int = 500, chains: int = NUTS_CHAINS, seed: int = 0,
+              centred=NUTS_CENTRED, warmup: int = 300, target_accept: float = 0.85,
               full_mass: bool = False, processes: int | None = None) -> dict:
     wall0 = time.perf_counter()
     data, _, ratings = _exp1_ratings()
@@ -155,9 +155,9 @@ def main() -> None:
     p.add_argument("--target-accept", type=float, default=0.85, help="NUTS's target acceptance probability")
     p.add_argument("--full-mass", action="store_true", help="NUTS with a dense mass matrix")
     p.add_argument("--centred", choices=("none", "both", "offset", "scale"), default=None,
-                   help="the offsets' and scales' form (SVI and NUTS of --parts nuts; default: the model's, "
-                        "hierarchical.CENTRED)")
-    p.add_argument("--chains", type=int, default=2, help="NUTS chains")
+                   help="the offsets' and scales' form (SVI and NUTS of --parts nuts; default: NUTS's, "
+                        "inference_fits.NUTS_CENTRED)")
+    p.add_argument("--chains", type=int, default=NUTS_CHAINS, help="NUTS chains")
     p.add_argument("--processes", type=int, default=None,
                    help="NUTS chains at once, one worker each (default: one per chain, at most the CPUs)")
     p.add_argument("--seed", type=int, default=0, help="the seed of NUTS and of the SVI fit it starts from")
@@ -170,8 +170,8 @@ def main() -> None:
         elif part == "svi":
             out["svi"] = part_svi(args.repeats)
         elif part == "nuts":
-            centred = CENTRED if args.centred is None else {"none": False, "both": True}.get(args.centred,
-                                                                                             args.centred)
+            forms = {None: NUTS_CENTRED, "none": False, "both": True}
+            centred = forms.get(args.centred, args.centred)
             out["nuts"] = part_nuts(args.draws, args.samples, args.chains, args.seed, centred, args.warmup,
                                     args.target_accept, args.full_mass, args.processes)
         elif part == "compare":

@@ -80,7 +80,8 @@ UNUSED_OPTIONS = (
      "tasks to group them into)"),
     *((("fit food-trucks",), option, dest, lambda a: getattr(a, "method", None) == "svi",
        f"{option} is not used by --method svi (it sets NUTS's chains); it applies to --method nuts")
-      for option, dest in (("--warmup", "warmup"), ("--samples", "samples"), ("--chains", "chains"))),
+      for option, dest in (("--warmup", "warmup"), ("--samples", "samples"), ("--chains", "chains"),
+                           ("--processes", "processes"))),
     (("fit reach",), "--samples", "samples", lambda a: getattr(a, "method", None) == "map",
      "--samples is not used by --method map (one maximum a posteriori point, no draws); it applies to "
      "--method nuts"),

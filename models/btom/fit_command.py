@@ -28,6 +28,7 @@ MAX_FOLDS = 20
 def register_fit_food_trucks(subparsers, add_command) -> None:
     """Add ``food-trucks`` to the ``fit`` command's sub-commands."""
     from ..common.cli_support import integer_between, output_file
+    from .fit.nuts_defaults import NUTS_CHAINS
 
     p = add_command(subparsers, "food-trucks",
                     help="fit BToM to people's ratings (hierarchical, SVI or NUTS)",
@@ -56,8 +57,11 @@ def register_fit_food_trucks(subparsers, add_command) -> None:
                    help="NUTS warm-up steps per chain (default 300)")
     p.add_argument("--samples", type=integer_between(10, MAX_SAMPLES, "NUTS samples"), default=500,
                    help="NUTS samples per chain (default 500)")
-    p.add_argument("--chains", type=integer_between(1, 8, "NUTS chains, run one after another"), default=2,
-                   help="NUTS chains (default 2; R-hat needs at least 2)")
+    p.add_argument("--chains", type=integer_between(1, 8, "NUTS chains"), default=NUTS_CHAINS,
+                   help=f"NUTS chains (default {NUTS_CHAINS}; R-hat needs at least 2)")
+    p.add_argument("--processes", type=integer_between(1, 64, "NUTS worker processes"), default=None,
+                   help="NUTS chains sampled at once, one worker process each (default: one per chain, at "
+                        "most the CPUs this process may use; 1: one after another)")
     p.add_argument("--draws", type=integer_between(20, MAX_SAMPLES, "posterior draws from the SVI guide"),
                    default=1000, help="posterior draws taken from each SVI fit (default 1000)")
     p.set_defaults(func=run)
@@ -106,7 +110,8 @@ def run(args) -> int:
         result = fit_food_trucks(args.experiment, people, data, model=args.model, method=args.method,
                                  motion_heuristic=heuristic, folds=args.folds, seed=args.seed,
                                  svi_steps=args.steps, warmup=args.warmup, samples=args.samples,
-                                 chains=args.chains, draws=args.draws, progress=progress)
+                                 chains=args.chains, processes=args.processes, draws=args.draws,
+                                 progress=progress)
     except (KeyError, ValueError) as e:
         raise CliError(str(e).strip("'\"")) from None
     document = result.to_json()
@@ -182,10 +187,19 @@ def _print_summary(result, doc: dict) -> None:
         g = doc["group"]["beta"]
         print(f"  group beta (population median) {g['mean']:.2f} "
               f"[{g['interval'][0]:.2f}, {g['interval'][1]:.2f}]")
+        top = doc["beta_range"][1]
         print("  subject   beta   95% interval")
+        at_top = 0
         for label, s in doc["subjects"].items():
             b = s["beta"]
-            print(f"  {label:8s} {b['mean']:6.2f}  [{b['interval'][0]:.2f}, {b['interval'][1]:.2f}]")
+            hi = b["interval"][1]
+            shown = f"{top:.0f}+" if hi >= top * (1 - 1e-9) else f"{hi:.2f}"
+            at_top += shown.endswith("+")
+            print(f"  {label:8s} {b['mean']:6.2f}  [{b['interval'][0]:.2f}, {shown}]")
+        if at_top:
+            print(f"  {top:.0f}+: {at_top} of {len(doc['subjects'])} intervals reach the beta table's last "
+                  f"node, which takes every beta above {top:g}:"
+                  f" their data bound beta from below only")
     d = doc["diagnostics"]
     if result.method == "nuts":
         print(f"  NUTS: R-hat max {d['r_hat_max']:.3f}, bulk ESS min {d['ess_bulk_min']:.0f}, "

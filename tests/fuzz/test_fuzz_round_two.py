@@ -231,6 +231,8 @@ def test_particles_with_enumeration_are_warned_once(p, monkeypatch, extra, warne
     (["sweep", "grid-game", "--seeds", "0:2", "--out", "OUT", "--workers", "2", "--chunk", "3"], None),
     (["fit", "food-trucks", "--out", "FIT", "--chains", "3"], "--chains is not used by --method svi"),
     (["fit", "food-trucks", "--out", "FIT", "--chains", "3", "--method", "nuts"], None),
+    (["fit", "food-trucks", "--out", "FIT", "--processes", "2"], "--processes is not used by --method svi"),
+    (["fit", "food-trucks", "--out", "FIT", "--processes", "2", "--method", "nuts"], None),
     (["fit", "reach", "--demonstrations", "HAND", "--targets", "HAND", "--out", "FIT", "--method", "map",
       "--samples", "40"], "--samples is not used by --method map"),
 ])

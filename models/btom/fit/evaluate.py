@@ -108,7 +108,9 @@ def pointwise_unit_log_lik(fit: Fit, ratings: Ratings, table) -> tuple[np.ndarra
 def psis_loo(fit: Fit, ratings: Ratings, table) -> dict:
     """PSIS-LOO over (subject, scenario) units (``arviz.loo``).
 
-    :returns: ``{"elpd", "se", "p_loo", "n_units", "pareto_k_max", "pareto_k_over_0.7", "idata"}``.
+    :returns: ``{"elpd", "se", "p_loo", "n_units", "pareto_k_max", "pareto_k_over_0.7", "idata"}``;
+        ``pareto_k_max`` is None where a unit's k could not be estimated (ArviZ gives k = inf when
+        the draws are too few for the tail fit, under about 25), and such a unit counts over 0.7.
     """
     import arviz as az
 
@@ -120,7 +122,8 @@ def psis_loo(fit: Fit, ratings: Ratings, table) -> dict:
     k = np.asarray(loo.pareto_k)
     return {"elpd": float(loo.elpd_loo), "se": float(loo.se), "p_loo": float(loo.p_loo),
             "n_units": int(ll.shape[-1]),
-            "pareto_k_max": float(k.max()), "pareto_k_over_0.7": int((k > 0.7).sum()), "idata": idata}
+            "pareto_k_max": float(k.max()) if np.isfinite(k).all() else None,
+            "pareto_k_over_0.7": int((k > 0.7).sum()), "idata": idata}
 
 
 def summary_r(predicted: dict, people: dict, experiment: int) -> dict:

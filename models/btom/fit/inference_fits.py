@@ -25,9 +25,10 @@ from .generative import (
     to_standard_sites,
     with_beta_draws,
 )
+from .nuts_defaults import NUTS_CENTRED, NUTS_CHAINS
 from .ratings import Ratings
 
-__all__ = ["Fit", "fit_svi", "fit_nuts"]
+__all__ = ["Fit", "fit_svi", "fit_nuts", "NUTS_CHAINS", "NUTS_CENTRED"]
 
 
 @dataclass
@@ -131,11 +132,11 @@ def fit_svi(ratings: Ratings, table, *, steps: int = 2000, lr: float = 0.02, dra
                centred=centred)
 
 
-def fit_nuts(ratings: Ratings, table, *, warmup: int = 300, samples: int = 500, chains: int = 2,
+def fit_nuts(ratings: Ratings, table, *, warmup: int = 300, samples: int = 500, chains: int = NUTS_CHAINS,
              seed: int = 0,
              progress: bool = False, init: Fit | None = None, target_accept: float = 0.85,
              svi_steps: int = 1500, amplitude: bool = False, standardize: bool = STANDARDIZE,
-             marginal: bool = MARGINAL, centred: bool | str = CENTRED, full_mass: bool = False,
+             marginal: bool = MARGINAL, centred: bool | str = NUTS_CENTRED, full_mass: bool = False,
              processes: int | None = None) -> Fit:
     """The No-U-Turn sampler (``pyro.infer.NUTS``, ``MCMC``) on the model preconditioned by an
     SVI fit's multivariate normal guide (``NeuTraReparam``, Hoffman et al. 2019: the sampler
@@ -145,9 +146,11 @@ def fit_nuts(ratings: Ratings, table, *, warmup: int = 300, samples: int = 500, 
     processes at once (:mod:`.parallel_chains`), with the same draws as one after another.
 
     :param init: the SVI fit (with an "mvn" guide, of the same options) to precondition
-        with; None (or another kind) fits one with ``svi_steps`` steps.
+        with; None (or another kind, e.g. a fit in the other form of ``centred``) fits one with
+        ``svi_steps`` steps.
     :param amplitude: sample :func:`.generative.ratings_model` with ``amplitude`` (draws returned
-        in the standard sites); ``standardize``, ``marginal``, ``centred``: as :func:`fit_svi`'s (with
+        in the standard sites); ``standardize``, ``marginal``, ``centred``: as :func:`fit_svi`'s (but
+        ``centred`` defaults to :data:`NUTS_CENTRED`; with
         ``marginal`` the sampler moves in the continuous sites only; R-hat and ESS are of the
         standard sites, the drawn betas included).
     :param target_accept: NUTS's target acceptance probability (its step-size adaptation);

@@ -51,6 +51,10 @@ def plot_subject_betas(result, path: str) -> None:
     axes = az.plot_forest(fit_idata(result), var_names=["beta"], combined=True, hdi_prob=0.95)
     ax = np.asarray(axes).ravel()[0]
     ax.set_xscale("log")
+    top = result.tables[result.model].range[1]
+    ax.axvline(top, color="0.5", linestyle=":", linewidth=1)
+    ax.annotate(f"table's last node ({top:g}):\nevery beta above", (top, 1.0),
+                xycoords=("data", "axes fraction"), ha="right", va="top", fontsize=7, color="0.4")
     ax.set_title(f"Experiment {result.experiment}, {result.model}: each subject's beta (95%)")
     ax.figure.tight_layout()
     ax.figure.savefig(path)

@@ -22,7 +22,7 @@ import torch
 from ..model_names import FIT_MODELS, MODELS, MOTION_HEURISTIC
 from .evaluate import cross_validate, psis_loo
 from .generative import CENTRED, MARGINAL, STANDARDIZE, derived
-from .inference_fits import Fit, fit_nuts, fit_svi
+from .inference_fits import NUTS_CENTRED, NUTS_CHAINS, Fit, fit_nuts, fit_svi
 from .ratings import Ratings
 from .table import BETA_RANGE, NODES, BetaTable, FixedPredictions
 
@@ -54,11 +54,22 @@ class FoodTruckFit:
         return self.fits[self.model]
 
     def subject_betas(self) -> dict:
-        """label -> {"mean", "interval"} of each subject's beta (empty without beta)."""
+        """label -> {"mean", "interval", "p_top"} of each subject's beta (empty without beta).
+
+        ``p_top``: the posterior probability that the beta is at least the table's last node
+        (:attr:`.table.BetaTable.range`'s upper end, which takes the group normal's whole upper
+        tail): where it is large the data only bound the beta from below (the predictions hardly
+        change above), so the interval's upper end is the table's, not the data's.
+        """
         if not self.fit.uses_beta:
             return {}
-        draws = derived(self.fit.flat())["log_beta"].exp()
-        return {label: _summary(draws[:, i]) for i, label in enumerate(self.ratings.subjects)}
+        log_beta = derived(self.fit.flat())["log_beta"]
+        top = float(self.tables[self.model].x[-1])
+        out = {}
+        for i, label in enumerate(self.ratings.subjects):
+            out[label] = dict(_summary(log_beta[:, i].exp()),
+                              p_top=float((log_beta[:, i] >= top - 1e-9).double().mean()))
+        return out
 
     def to_json(self) -> dict:
         """FIT.json: ``{"experiment", "model", "method", "group", "subjects", "held_out",
@@ -151,9 +162,9 @@ def build_tables(experiment: int, data, ratings: Ratings, models, *, motion_heur
 
 def fit_food_trucks(experiment: int, people, data, *, model: str = "btom", method: str = "svi",
                     compare=None, motion_heuristic=None, folds: int = 4, seed: int = 0,
-                    svi_steps: int = 1500, warmup: int = 300, samples: int = 500, chains: int = 2,
+                    svi_steps: int = 1500, warmup: int = 300, samples: int = 500, chains: int = NUTS_CHAINS,
                     draws: int = 1000, nodes: int = NODES, progress: bool = False,
-                    store: dict | None = None) -> FoodTruckFit:
+                    store: dict | None = None, processes: int | None = None) -> FoodTruckFit:
     """Fit people's ratings (module docstring).
 
     :param experiment: 1 or 2.
@@ -167,6 +178,7 @@ def fit_food_trucks(experiment: int, people, data, *, model: str = "btom", metho
     :param folds: k of the cross-validations over subjects and over scenarios.
     :param svi_steps, warmup, samples, chains, draws: SVI steps and draws; NUTS warm-up,
         samples per chain and chains.
+    :param processes: NUTS chains sampled at once (:func:`.inference_fits.fit_nuts`).
     :param nodes: nodes of each model's beta table.
     :raises ValueError: (one line) bad input: the ratings (:meth:`.ratings.Ratings.from_people`),
         an unknown model or method, too many folds.
@@ -191,12 +203,12 @@ def fit_food_trucks(experiment: int, people, data, *, model: str = "btom", metho
     svi = functools.partial(fit_svi, steps=svi_steps, draws=draws, progress=progress)
     fits, loo = {}, {}
     for m in compare:
-        first = svi(ratings, tables[m], seed=seed)
-        if method == "nuts":
-            first = fit_nuts(ratings, tables[m], warmup=warmup, samples=samples, chains=chains, seed=seed,
-                             init=first, progress=progress)
-        fits[m] = first
-        loo[m] = psis_loo(first, ratings, tables[m])
+        if method == "nuts":       # preconditioned by its own SVI fit, in NUTS's (centred) form
+            fits[m] = fit_nuts(ratings, tables[m], warmup=warmup, samples=samples, chains=chains, seed=seed,
+                               svi_steps=svi_steps, progress=progress, processes=processes)
+        else:
+            fits[m] = svi(ratings, tables[m], seed=seed)
+        loo[m] = psis_loo(fits[m], ratings, tables[m])
     t2 = time.perf_counter()
     fitter = lambda r, table, s: svi(r, table, seed=s)
     by_subject = cross_validate(ratings, tables[model], fitter, over="subjects", folds=folds, seed=seed,
@@ -211,6 +223,7 @@ def fit_food_trucks(experiment: int, people, data, *, model: str = "btom", metho
     settings = {"svi_steps": svi_steps, "draws": draws, "warmup": warmup, "samples": samples,
                 "chains": chains,
                 "nodes": nodes, "seed": seed, "folds": folds, "models": list(compare),
-                "standardize": STANDARDIZE, "marginal": MARGINAL, "centred": CENTRED}
+                "standardize": STANDARDIZE, "marginal": MARGINAL,
+                "centred": NUTS_CENTRED if method == "nuts" else CENTRED, "processes": processes}
     return FoodTruckFit(experiment, model, method, ratings, tables, fits, loo, held_out, settings,
                         {"tables": t1 - t0, "fits": t2 - t1, "cross_validation": t3 - t2, "total": t3 - t0})

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import os
 
+import numpy as np
 import pytest
 import torch
 
@@ -59,7 +60,7 @@ def test_nuts_in_parallel_draws_what_it_draws_in_turn(btom_predictor):  # noqa: 
     threads = torch.get_num_threads()
     torch.set_num_threads(1)
     try:
-        svi = fit_svi(ratings, table, steps=100, draws=20, seed=0)
+        svi = fit_svi(ratings, table, steps=100, draws=20, seed=0, centred=True)    # NUTS's default form
         runs = {p: fit_nuts(ratings, table, warmup=25, samples=15, chains=2, init=svi, seed=3, processes=p)
                 for p in (2, 1)}
     finally:
@@ -70,3 +71,26 @@ def test_nuts_in_parallel_draws_what_it_draws_in_turn(btom_predictor):  # noqa: 
         assert value.shape[:2] == (2, 15)
         assert torch.allclose(runs[2].draws[site], value, rtol=0, atol=1e-12), site
     assert not torch.allclose(runs[1].draws["offset_z"][0], runs[1].draws["offset_z"][1])
+
+
+def test_the_command_samples_nuts_in_its_default_form_with_workers(tmp_path):
+    """``fit food-trucks --method nuts`` on a lab's subset of Experiment 2: every model's NUTS fit
+    is centred (NUTS's default), its chains ran in 2 workers, and FIT.json records both. With 20
+    draws PSIS cannot fit a tail (ArviZ's k is inf): FIT.json says so (null, every unit counted
+    over 0.7) and is still written (it was refused as not finite)."""
+    import json
+
+    from .test_fit import _cli, _exp2_rows, _write_csv
+
+    path, out = tmp_path / "lab.csv", tmp_path / "fit.json"
+    _write_csv(path, _exp2_rows())
+    assert _cli(["--experiment", "2", "--people", str(path), "--method", "nuts", "--steps", "30",
+                 "--folds", "2", "--warmup", "15", "--samples", "10", "--chains", "2", "--processes", "2",
+                 "--draws", "50", "--out", str(out)]) == 0
+    doc = json.loads(out.read_text())
+    d = doc["diagnostics"]
+    assert (d["chains"], d["processes"], d["samples"], d["centred"]) == (2, 2, 10, True)
+    assert doc["settings"]["centred"] is True and doc["settings"]["processes"] == 2
+    assert all(np.isfinite(c["elpd"]) for c in doc["comparison"].values())
+    assert all(c["pareto_k_max"] is None and c["pareto_k_over_0.7"] == c["n_units"] == 4 * 3
+               for c in doc["comparison"].values())
