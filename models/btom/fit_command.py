@@ -187,19 +187,20 @@ def _print_summary(result, doc: dict) -> None:
         g = doc["group"]["beta"]
         print(f"  group beta (population median) {g['mean']:.2f} "
               f"[{g['interval'][0]:.2f}, {g['interval'][1]:.2f}]")
-        top = doc["beta_range"][1]
+        bottom, top = doc["beta_range"]
         print("  subject   beta   95% interval")
-        at_top = 0
+        at_end = 0
         for label, s in doc["subjects"].items():
             b = s["beta"]
-            hi = b["interval"][1]
-            shown = f"{top:.0f}+" if hi >= top * (1 - 1e-9) else f"{hi:.2f}"
-            at_top += shown.endswith("+")
-            print(f"  {label:8s} {b['mean']:6.2f}  [{b['interval'][0]:.2f}, {shown}]")
-        if at_top:
-            print(f"  {top:.0f}+: {at_top} of {len(doc['subjects'])} intervals reach the beta table's last "
-                  f"node, which takes every beta above {top:g}:"
-                  f" their data bound beta from below only")
+            lo, hi = b["interval"]
+            lo_shown = f"<={bottom:g}" if lo <= bottom * (1 + 1e-9) else f"{lo:.2f}"
+            hi_shown = f"{top:.0f}+" if hi >= top * (1 - 1e-9) else f"{hi:.2f}"
+            at_end += lo_shown.startswith("<") or hi_shown.endswith("+")
+            print(f"  {label:8s} {b['mean']:6.2f}  [{lo_shown}, {hi_shown}]")
+        if at_end:
+            print(f"  {at_end} of {len(doc['subjects'])} intervals reach an end node of the beta table, "
+                  f"which takes every beta beyond it ({top:.0f}+: above {top:g}; <={bottom:g}: below): "
+                  f"there the data bound beta on one side only")
     d = doc["diagnostics"]
     if result.method == "nuts":
         print(f"  NUTS: R-hat max {d['r_hat_max']:.3f}, bulk ESS min {d['ess_bulk_min']:.0f}, "

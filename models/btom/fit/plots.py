@@ -51,10 +51,15 @@ def plot_subject_betas(result, path: str) -> None:
     axes = az.plot_forest(fit_idata(result), var_names=["beta"], combined=True, hdi_prob=0.95)
     ax = np.asarray(axes).ravel()[0]
     ax.set_xscale("log")
-    top = result.tables[result.model].range[1]
-    ax.axvline(top, color="0.5", linestyle=":", linewidth=1)
-    ax.annotate(f"table's last node ({top:g}):\nevery beta above", (top, 1.0),
-                xycoords=("data", "axes fraction"), ha="right", va="top", fontsize=7, color="0.4")
+    bottom, top = result.tables[result.model].range
+    intervals = [b["interval"] for b in result.subject_betas().values()]
+    ends = ((top, any(hi >= top * (1 - 1e-9) for _, hi in intervals), "above", "right"),
+            (bottom, any(lo <= bottom * (1 + 1e-9) for lo, _ in intervals), "below", "left"))
+    for node, reached, words, side in ends:
+        if reached:         # an interval runs into an end node, which stands for every beta beyond it
+            ax.axvline(node, color="0.5", linestyle=":", linewidth=1)
+            ax.annotate(f"table's end node ({node:g}):\nevery beta {words}", (node, 1.0), ha=side, va="top",
+                        xycoords=("data", "axes fraction"), fontsize=7, color="0.4")
     ax.set_title(f"Experiment {result.experiment}, {result.model}: each subject's beta (95%)")
     ax.figure.tight_layout()
     ax.figure.savefig(path)

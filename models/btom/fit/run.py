@@ -54,21 +54,26 @@ class FoodTruckFit:
         return self.fits[self.model]
 
     def subject_betas(self) -> dict:
-        """label -> {"mean", "interval", "p_top"} of each subject's beta (empty without beta).
+        """label -> {"mean", "interval", "p_top", "p_bottom"} of each subject's beta (empty
+        without beta).
 
         ``p_top``: the posterior probability that the beta is at least the table's last node
         (:attr:`.table.BetaTable.range`'s upper end, which takes the group normal's whole upper
         tail): where it is large the data only bound the beta from below (the predictions hardly
-        change above), so the interval's upper end is the table's, not the data's.
+        change above), so the interval's upper end is the table's, not the data's. ``p_bottom``:
+        the same at the first node (beta 0.001 and below, where the predictions' pattern is that
+        of beta -> 0).
         """
         if not self.fit.uses_beta:
             return {}
         log_beta = derived(self.fit.flat())["log_beta"]
-        top = float(self.tables[self.model].x[-1])
+        x = self.tables[self.model].x
+        bottom, top = float(x[0]), float(x[-1])
         out = {}
         for i, label in enumerate(self.ratings.subjects):
             out[label] = dict(_summary(log_beta[:, i].exp()),
-                              p_top=float((log_beta[:, i] >= top - 1e-9).double().mean()))
+                              p_top=float((log_beta[:, i] >= top - 1e-9).double().mean()),
+                              p_bottom=float((log_beta[:, i] <= bottom + 1e-9).double().mean()))
         return out
 
     def to_json(self) -> dict:

@@ -302,8 +302,8 @@ def test_command_writes_the_fit_contract(tmp_path, capsys):
     lo, hi = doc["group"]["beta"]["interval"]
     assert lo <= doc["group"]["beta"]["mean"] <= hi
     assert len(doc["subjects"]) == 4
-    assert all(set(s["beta"]) == {"mean", "interval", "p_top"} for s in doc["subjects"].values())
-    assert all(0 <= s["beta"]["p_top"] <= 1 for s in doc["subjects"].values())
+    assert all(set(s["beta"]) == {"mean", "interval", "p_top", "p_bottom"} for s in doc["subjects"].values())
+    assert all(0 <= s["beta"][p] <= 1 for s in doc["subjects"].values() for p in ("p_top", "p_bottom"))
     assert -1 <= doc["held_out"]["world"]["r"] <= 1
     assert {"btom", "true-belief", "no-cost"} <= set(doc["comparison"])
     assert all(np.isfinite(c["elpd"]) and c["se"] > 0 for c in doc["comparison"].values())
