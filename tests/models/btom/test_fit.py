@@ -135,9 +135,11 @@ def test_cart_predictions_equal_enumeration(plans):
     assert torch.allclose(slopes["world"], fd, atol=1e-7, rtol=1e-5)
 
 
-def _simulated_people(table, betas, seed=0, log_scale=2.0, offset=0.0) -> People:
+def _simulated_people(table, betas, seed=0, log_scale=2.0, offset=0.0, standardize=False) -> People:
     """Ratings drawn from the ordinal model at known subject betas (offset 0, scale e^2; or each
-    subject's ``offset`` and ``log_scale``, (n,) sequences)."""
+    subject's ``offset`` and ``log_scale``, (n,) sequences), the predictions in fixed units
+    (:data:`CENTRE_SPREAD`) or, with ``standardize``, standardized per beta (the default model)."""
+    from ppl_ige.models.btom.fit.generative import standardized
     from ppl_ige.models.btom.fit.ratings import CENTRE_SPREAD
 
     gen = torch.Generator().manual_seed(seed)
@@ -145,9 +147,11 @@ def _simulated_people(table, betas, seed=0, log_scale=2.0, offset=0.0) -> People
     ratings = {}
     start = 0
     preds = table(torch.tensor(betas, dtype=torch.float64).log())                      # (n, C)
+    if standardize:
+        preds = standardized(table, preds)
     for q in table.quantities:
         width = table.n_scenarios * table.n_options[q]
-        c, s = CENTRE_SPREAD[q]
+        c, s = (0.0, 1.0) if standardize else CENTRE_SPREAD[q]
         eta = (torch.as_tensor(offset, dtype=torch.float64).reshape(-1, 1)
                + torch.as_tensor(log_scale, dtype=torch.float64).reshape(-1, 1).exp()
                * (preds[:, start:start + width] - c) / s)

@@ -4,39 +4,13 @@ flagged."""
 
 from __future__ import annotations
 
-import numpy as np
-import torch
-
-from ppl_ige.models.btom.data.judgments import People
-from ppl_ige.models.btom.fit.generative import standardized
 from ppl_ige.models.btom.fit.inference_fits import fit_svi
 from ppl_ige.models.btom.fit.plots import plot_subject_betas
 from ppl_ige.models.btom.fit.ratings import Ratings
 from ppl_ige.models.btom.fit.run import FoodTruckFit
 from ppl_ige.models.btom.fit.table import BetaTable
 
-from .test_fit import SCENARIOS, btom_predictor, exp1  # noqa: F401  (fixtures)
-
-
-def _standardized_people(table, betas, log_scale=2.0, seed=0) -> People:
-    """Ratings drawn from the default model (standardized predictions, offset 0, scale e^2,
-    cutpoints -2.5..2.5) at known betas."""
-    gen = torch.Generator().manual_seed(seed)
-    cut = torch.linspace(-2.5, 2.5, 6, dtype=torch.float64)
-    m = standardized(table, table(torch.tensor(betas, dtype=torch.float64).log()))         # (n, C)
-    ratings, start = {}, 0
-    for q in table.quantities:
-        width = table.n_scenarios * table.n_options[q]
-        eta = np.exp(log_scale) * m[:, start:start + width]
-        below = torch.sigmoid(cut - eta[..., None])
-        edge = torch.zeros_like(below[..., :1])
-        probs = torch.diff(torch.cat([edge, below, edge + 1], -1))
-        y = torch.multinomial(probs.reshape(-1, 7), 1, generator=gen).reshape(eta.shape) + 1
-        ratings[q] = y.double().numpy().reshape(len(betas), table.n_scenarios, table.n_options[q])
-        start += width
-    return People(experiment=1, ratings=ratings, scenarios=SCENARIOS,
-                  options={"desire": ("K", "L", "M"), "belief": ("L", "M", "nothing")},
-                  subjects=tuple(f"s{i}" for i in range(len(betas))))
+from .test_fit import _simulated_people, btom_predictor, exp1  # noqa: F401  (fixtures)
 
 
 def test_a_beta_beyond_the_table_is_flagged_and_one_inside_is_not(btom_predictor, tmp_path):  # noqa: F811
@@ -45,7 +19,7 @@ def test_a_beta_beyond_the_table_is_flagged_and_one_inside_is_not(btom_predictor
     scenarios, SVI: the 2000s' and the 1e-5s' 95% intervals run to the table's ends, with P(at the
     end node) 0.65-0.73 and 0.42-0.44 (measured); the 0.3s' end below 1 and touch neither end."""
     table = BetaTable(btom_predictor)
-    people = _standardized_people(table, [0.3, 2000.0, 0.3, 2000.0, 1e-5, 1e-5], seed=4)
+    people = _simulated_people(table, [0.3, 2000.0, 0.3, 2000.0, 1e-5, 1e-5], seed=4, standardize=True)
     ratings = Ratings.from_people(people, range(1, 79), ("desire", "belief"))
     fit = fit_svi(ratings, table, steps=400, draws=400, seed=0)
     result = FoodTruckFit(1, "btom", "svi", ratings, {"btom": table}, {"btom": fit}, {}, {}, {})
