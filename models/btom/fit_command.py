@@ -187,16 +187,17 @@ def _print_summary(result, doc: dict) -> None:
         g = doc["group"]["beta"]
         print(f"  group beta (population median) {g['mean']:.2f} "
               f"[{g['interval'][0]:.2f}, {g['interval'][1]:.2f}]")
+        from .fit.table import reaches_ends
+
         bottom, top = doc["beta_range"]
         print("  subject   beta   95% interval")
         at_end = 0
         for label, s in doc["subjects"].items():
             b = s["beta"]
-            lo, hi = b["interval"]
-            lo_shown = f"<={bottom:g}" if lo <= bottom * (1 + 1e-9) else f"{lo:.2f}"
-            hi_shown = f"{top:.0f}+" if hi >= top * (1 - 1e-9) else f"{hi:.2f}"
-            at_end += lo_shown.startswith("<") or hi_shown.endswith("+")
-            print(f"  {label:8s} {b['mean']:6.2f}  [{lo_shown}, {hi_shown}]")
+            (lo, hi), (low, high) = b["interval"], reaches_ends(b["interval"], doc["beta_range"])
+            at_end += low or high
+            print(f"  {label:8s} {b['mean']:6.2f}  [{f'<={bottom:g}' if low else f'{lo:.2f}'}, "
+                  f"{f'{top:.0f}+' if high else f'{hi:.2f}'}]")
         if at_end:
             print(f"  {at_end} of {len(doc['subjects'])} intervals reach an end node of the beta table, "
                   f"which takes every beta beyond it ({top:.0f}+: above {top:g}; <={bottom:g}: below): "

@@ -15,12 +15,13 @@ here in turn.
 from __future__ import annotations
 
 import multiprocessing
-import os
 from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
 import torch
+
+from ppl_ige.parallel.cluster import available_cores
 
 __all__ = ["ChainJob", "run_chains", "default_processes", "CHAIN_SEED_STRIDE"]
 
@@ -45,11 +46,7 @@ class ChainJob:
 
 def default_processes(chains: int) -> int:
     """One process per chain, at most the CPUs this process may run on."""
-    try:
-        cpus = len(os.sched_getaffinity(0))
-    except AttributeError:                                  # not on Linux
-        cpus = os.cpu_count() or 1
-    return max(1, min(chains, cpus))
+    return max(1, min(chains, available_cores()))
 
 
 def run_chains(job: ChainJob, chains: int, processes: int | None = None,

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from .generative import derived
+from .table import reaches_ends
 
 __all__ = ["fit_idata", "plot_trace", "plot_subject_betas"]
 
@@ -51,10 +52,10 @@ def plot_subject_betas(result, path: str) -> None:
     axes = az.plot_forest(fit_idata(result), var_names=["beta"], combined=True, hdi_prob=0.95)
     ax = np.asarray(axes).ravel()[0]
     ax.set_xscale("log")
-    bottom, top = result.tables[result.model].range
-    intervals = [b["interval"] for b in result.subject_betas().values()]
-    ends = ((top, any(hi >= top * (1 - 1e-9) for _, hi in intervals), "above", "right"),
-            (bottom, any(lo <= bottom * (1 + 1e-9) for lo, _ in intervals), "below", "left"))
+    beta_range = result.tables[result.model].range
+    flags = [reaches_ends(b["interval"], beta_range) for b in result.subject_betas().values()]
+    ends = ((beta_range[1], any(high for _, high in flags), "above", "right"),
+            (beta_range[0], any(low for low, _ in flags), "below", "left"))
     for node, reached, words, side in ends:
         if reached:         # an interval runs into an end node, which stands for every beta beyond it
             ax.axvline(node, color="0.5", linestyle=":", linewidth=1)

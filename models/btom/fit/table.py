@@ -30,7 +30,7 @@ import math
 
 import torch
 
-__all__ = ["BetaTable", "FixedPredictions", "BETA_RANGE", "NODES"]
+__all__ = ["BetaTable", "FixedPredictions", "BETA_RANGE", "NODES", "reaches_ends"]
 
 BETA_RANGE = (0.001, 40.0)
 """Betas the tables' nodes cover: from nearly random moves (where the predictions are linear
@@ -39,6 +39,13 @@ in beta) to nearly a hard max. The lower end was 0.1 until the Experiment 1 NUTS
 NODES = 43
 """Nodes of a table over :data:`BETA_RANGE` (spacing 0.252 in log beta, as the earlier 25 nodes
 over 0.1..40)."""
+
+
+def reaches_ends(interval, beta_range) -> tuple[bool, bool]:
+    """(low end, high end): whether a beta interval ``(lo, hi)`` reaches the first or the last
+    node of a table over ``beta_range`` (those nodes take every beta beyond them)."""
+    (lo, hi), (bottom, top) = interval, beta_range
+    return lo <= bottom * (1 + 1e-9), hi >= top * (1 - 1e-9)
 
 
 class BetaTable:

@@ -14,6 +14,7 @@ from ppl_ige.models.btom.fit.inference_fits import fit_nuts, fit_svi
 from ppl_ige.models.btom.fit.parallel_chains import ChainJob, default_processes, run_chains
 from ppl_ige.models.btom.fit.ratings import Ratings
 from ppl_ige.models.btom.fit.table import BetaTable
+from ppl_ige.threads import torch_threads
 
 from .test_fit import _simulated_people, btom_predictor, exp1  # noqa: F401  (fixtures)
 
@@ -57,14 +58,10 @@ def test_nuts_in_parallel_draws_what_it_draws_in_turn(btom_predictor):  # noqa: 
     table = BetaTable(btom_predictor, nodes=9)
     people = _simulated_people(table, [0.5, 3.0], seed=2)
     ratings = Ratings.from_people(people, range(1, 79), ("desire", "belief"))
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    try:
+    with torch_threads(1):
         svi = fit_svi(ratings, table, steps=100, draws=20, seed=0, centred=True)    # NUTS's default form
         runs = {p: fit_nuts(ratings, table, warmup=25, samples=15, chains=2, init=svi, seed=3, processes=p)
                 for p in (2, 1)}
-    finally:
-        torch.set_num_threads(threads)
     assert runs[2].diagnostics["processes"] == 2 and runs[1].diagnostics["processes"] == 1
     assert runs[2].diagnostics["divergences"] == runs[1].diagnostics["divergences"]
     for site, value in runs[1].draws.items():
